@@ -1,0 +1,30 @@
+"""ament_python package hydro_identification: Recording, inspection, identification, diagnosis and reports."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'hydro_identification'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={package_name: ['params/*.yaml']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/params', glob(package_name + '/params/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='hydro developers',
+    maintainer_email='hydro@example.org',
+    description='Recording, inspection, identification, diagnosis and reports.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'recorder = hydro_identification.recorder_node:main',
+            'hydro-inspect = hydro_identification.inspect_cli:main',
+        ],
+    },
+)

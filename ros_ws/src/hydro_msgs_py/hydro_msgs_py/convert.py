@@ -1,0 +1,126 @@
+"""Conversions between ROS messages and the plain domain objects of :mod:`hydro_msgs_py.domain`.
+
+Stamps are integer nanoseconds. The reference carries its jerk as a one-period preview: the
+``JointTrajectory`` holds two points, the reference at ``header.stamp`` and at
+``header.stamp + time_from_start[1]``; jerk = difference of accelerations / preview time
+(exact for piecewise-linear acceleration, within O(h) otherwise). Standard types only, so any
+ROS 2 Jazzy tool decodes every topic.
+"""
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import FluidPressure, JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from hydro_msgs_py.domain import Command, Measurement, Reference
+
+NS = 1_000_000_000
+
+
+def to_time(stamp_ns: int) -> Time:
+    return Time(sec=int(stamp_ns // NS), nanosec=int(stamp_ns % NS))
+
+
+def from_time(t: Time) -> int:
+    return int(t.sec) * NS + int(t.nanosec)
+
+
+def clock_msg(stamp_ns: int) -> Clock:
+    return Clock(clock=to_time(stamp_ns))
+
+
+def joint_state_msg(stamp_ns: int, names, position, velocity=(), effort=(),
+                    frame_id: str = '') -> JointState:
+    msg = JointState()
+    msg.header.stamp = to_time(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def pressure_msg(stamp_ns: int, pascal: float, frame_id: str, variance: float = 0.0) -> FluidPressure:
+    msg = FluidPressure()
+    msg.header.stamp = to_time(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.fluid_pressure = float(pascal)
+    msg.variance = float(variance)
+    return msg
+
+
+def torque_msg(stamp_ns: int, torque_nm: float, frame_id: str) -> WrenchStamped:
+    """Joint torque about the joint axis (z of the joint frame, REP-103)."""
+    msg = WrenchStamped()
+    msg.header.stamp = to_time(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.wrench.torque.z = float(torque_nm)
+    return msg
+
+
+def command_msg(cmd: Command, names) -> JointState:
+    """A command is a JointState whose ``position`` holds the command channels (normalised
+    valve spool positions) and whose ``header.frame_id`` names the controller that sent it."""
+    return joint_state_msg(cmd.stamp_ns, names, cmd.values, frame_id=cmd.source)
+
+
+def from_command_msg(msg: JointState) -> Command:
+    return Command(stamp_ns=from_time(msg.header.stamp), values=list(msg.position),
+                   source=msg.header.frame_id)
+
+
+def reference_msg(now: Reference, preview: Reference, names) -> JointTrajectory:
+    msg = JointTrajectory()
+    msg.header.stamp = to_time(now.stamp_ns)
+    msg.joint_names = list(names)
+    for ref in (now, preview):
+        dt = ref.stamp_ns - now.stamp_ns
+        pt = JointTrajectoryPoint()
+        pt.positions = [float(v) for v in ref.position]
+        pt.velocities = [float(v) for v in ref.velocity]
+        pt.accelerations = [float(v) for v in ref.acceleration]
+        pt.time_from_start = Duration(sec=int(dt // NS), nanosec=int(dt % NS))
+        msg.points.append(pt)
+    return msg
+
+
+def from_reference_msg(msg: JointTrajectory) -> Reference:
+    if not msg.points:
+        raise ValueError('reference message has no points')
+    p0 = msg.points[0]
+    jerk = [0.0] * len(p0.accelerations)
+    if len(msg.points) > 1:
+        p1 = msg.points[1]
+        h = (p1.time_from_start.sec * NS + p1.time_from_start.nanosec) / NS
+        if h > 0 and len(p1.accelerations) == len(p0.accelerations):
+            jerk = [(a1 - a0) / h for a0, a1 in zip(p0.accelerations, p1.accelerations)]
+    return Reference(stamp_ns=from_time(msg.header.stamp), position=list(p0.positions),
+                     velocity=list(p0.velocities), acceleration=list(p0.accelerations),
+                     jerk=jerk)
+
+
+def status_msg(stamp_ns: int, name: str, message: str, values: dict, level: int = 0,
+               hardware_id: str = '') -> DiagnosticArray:
+    arr = DiagnosticArray()
+    arr.header.stamp = to_time(stamp_ns)
+    st = DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                          hardware_id=hardware_id)
+    st.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
+    arr.status = [st]
+    return arr
+
+
+def status_values(msg: DiagnosticArray) -> tuple[str, str, dict[str, str]]:
+    """(name, message, values) of the first status in a DiagnosticArray."""
+    st = msg.status[0]
+    return st.name, st.message, {kv.key: kv.value for kv in st.values}
+
+
+def finite(values) -> bool:
+    return all(math.isfinite(v) for v in values)

@@ -1,0 +1,121 @@
+"""Per-machine topic names, joint/actuator/pressure names and their units (REP-103, SI).
+
+A machine's interface is fixed data: the plant node publishes exactly these topics, the
+controller and reference nodes subscribe to them, the recorder records them, and the README's
+topic table is generated from :func:`topic_table`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class MachineInterface:
+    """What one machine exposes on the graph.
+
+    ``joints`` are the actuated joints in ``joint_states`` (position rad or m, velocity rad/s or
+    m/s, effort = actuator force N, as the actuator applies it); ``pressures`` are the
+    ``FluidPressure`` topics (Pa, gauge for hydraulics, absolute for pneumatics);
+    ``commands`` are the actuator command channels (normalised valve spool in [-1, 1] unless
+    stated).
+    """
+
+    machine: str                      # model id, e.g. 'forestry_crane'
+    namespace: str                    # e.g. '/crane'
+    joints: tuple[str, ...]
+    joint_units: tuple[str, ...]      # 'rad' or 'm' per joint
+    pressures: tuple[str, ...]        # names of the pressure topics
+    commands: tuple[str, ...]         # names of command channels
+    command_units: tuple[str, ...]
+    torque_frames: tuple[str, ...] = field(default=())  # joints whose torque is published
+
+    # --- topic names -------------------------------------------------------------------
+    @property
+    def joint_states(self) -> str:
+        return f'{self.namespace}/joint_states'
+
+    def pressure(self, name: str) -> str:
+        if name not in self.pressures:
+            raise KeyError(f'{self.machine} has no pressure {name!r}; has {self.pressures}')
+        return f'{self.namespace}/pressure/{name}'
+
+    @property
+    def pressure_topics(self) -> tuple[str, ...]:
+        return tuple(self.pressure(n) for n in self.pressures)
+
+    @property
+    def joint_torque(self) -> str:
+        return f'{self.namespace}/joint_torque'
+
+    @property
+    def command(self) -> str:
+        return f'{self.namespace}/command'
+
+    @property
+    def reference(self) -> str:
+        return f'{self.namespace}/reference'
+
+    @property
+    def plant_status(self) -> str:
+        return f'{self.namespace}/plant/status'
+
+    @property
+    def active_controller(self) -> str:
+        return f'{self.namespace}/controller/active'
+
+    @property
+    def clock(self) -> str:
+        return '/clock'
+
+    def all_topics(self) -> list[str]:
+        """Every topic of this machine plus ``/clock`` (what a recorder records)."""
+        topics = [self.clock, self.joint_states, *self.pressure_topics, self.command,
+                  self.reference, self.plant_status, self.active_controller]
+        if self.torque_frames:
+            topics.insert(2, self.joint_torque)
+        return topics
+
+
+CRANE = MachineInterface(
+    machine='forestry_crane', namespace='/crane',
+    joints=('boom_lift',), joint_units=('rad',),
+    pressures=('chamber_a', 'chamber_b', 'supply'),
+    commands=('boom_valve',), command_units=('1 (spool, -1..1)',),
+    torque_frames=('boom_lift',),
+)
+
+MACHINES: dict[str, MachineInterface] = {CRANE.machine: CRANE}
+
+
+def machine_interface(machine: str) -> MachineInterface:
+    """The interface of ``machine``; a clear error listing the known ids otherwise."""
+    try:
+        return MACHINES[machine]
+    except KeyError:
+        raise KeyError(f'unknown machine {machine!r}; known: {sorted(MACHINES)}') from None
+
+
+TYPES = {
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'pressure': 'sensor_msgs/msg/FluidPressure',
+    'joint_torque': 'geometry_msgs/msg/WrenchStamped',
+    'command': 'sensor_msgs/msg/JointState',
+    'reference': 'trajectory_msgs/msg/JointTrajectory',
+    'plant_status': 'diagnostic_msgs/msg/DiagnosticArray',
+    'active_controller': 'diagnostic_msgs/msg/DiagnosticArray',
+    'clock': 'rosgraph_msgs/msg/Clock',
+}
+
+
+def topic_type(mi: MachineInterface, topic: str) -> str:
+    """The ROS type name of one of ``mi``'s topics."""
+    if topic == mi.clock:
+        return TYPES['clock']
+    if topic == mi.joint_states:
+        return TYPES['joint_states']
+    if topic in mi.pressure_topics:
+        return TYPES['pressure']
+    for key in ('joint_torque', 'command', 'reference', 'plant_status', 'active_controller'):
+        if topic == getattr(mi, key):
+            return TYPES[key]
+    raise KeyError(f'{topic} is not a topic of {mi.machine}')

@@ -1,0 +1,1 @@
+"""hydro_plants."""

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Create (or refresh) the project's virtual environment in .venv with pinned versions and the
+# four ROS packages installed editable. Idempotent: when requirements.lock and the package
+# manifests are unchanged since the last successful run, it only checks and returns.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+cd "$here"
+PY="${PYTHON:-python3.11}"
+command -v "$PY" >/dev/null 2>&1 || PY=python3
+venv="$here/.venv"
+pkgs=(ros_ws/src/hydro_msgs_py ros_ws/src/hydro_plants ros_ws/src/hydro_controllers ros_ws/src/hydro_identification)
+
+stamp_of() {
+  cat requirements.lock "${pkgs[@]/%//setup.py}" "${pkgs[@]/%//package.xml}" | sha256sum | cut -d' ' -f1
+}
+want="$(stamp_of)"
+if [ -x "$venv/bin/python" ] && [ -f "$venv/.hydro-setup" ] && [ "$(cat "$venv/.hydro-setup")" = "$want" ]; then
+  echo "setup: .venv is up to date"
+  exit 0
+fi
+if [ ! -x "$venv/bin/python" ]; then
+  echo "setup: creating .venv with $("$PY" --version)"
+  "$PY" -m venv "$venv"
+fi
+echo "setup: installing pinned dependencies (requirements.lock)"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements.lock
+echo "setup: installing hydro packages (editable)"
+for p in "${pkgs[@]}"; do
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$p"
+done
+"$venv/bin/python" -c "import rclpy, hydro_msgs_py, hydro_plants, hydro_controllers, hydro_identification" 
+echo "$want" > "$venv/.hydro-setup"
+echo "setup: done ($venv)"
