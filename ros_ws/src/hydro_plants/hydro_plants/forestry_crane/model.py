@@ -1,0 +1,186 @@
+"""The forestry crane boom as a plain model object (no ROS): step, simulate, measure.
+
+See :mod:`hydro_plants.forestry_crane.kernels` for the equations (MODELS.md A1-A15). States,
+inputs and parameter sets broadcast over a leading batch dimension, so identification can
+simulate a population of candidate parameter sets or initial conditions in one call.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional
+
+import numpy as np
+
+from hydro_plants.forestry_crane import kernels as k
+from hydro_plants.forestry_crane.params import INDEX, VECTOR_FIELDS, CraneParams
+
+# External load: (time s, states (B, 4)) -> joint torque (B,) in N m, added to the boom joint.
+LoadFunction = Callable[[float, np.ndarray], np.ndarray]
+
+STATE_NAMES = ('position', 'velocity', 'chamber_a_pressure', 'chamber_b_pressure')
+
+
+class ForestryCrane:
+    """Forestry crane inner boom with valve-controlled chamber A and regenerative chamber B.
+
+    Parameters
+    ----------
+    params:
+        One :class:`CraneParams`, or a list of them (a batch), or a float array
+        (B, N_PARAMS) in :data:`VECTOR_FIELDS` order.
+    control_period:
+        s; the command is held over each period.
+    substeps:
+        RK4 substeps per period (default: the parameter set's ``simulation.substeps``).
+    """
+
+    state_names = STATE_NAMES
+    input_names = ('valve',)
+
+    def __init__(self, params, control_period: float = 1e-3, substeps: Optional[int] = None):
+        if isinstance(params, CraneParams):
+            self.params = [params]
+            vec = params.vector()[None, :]
+        elif isinstance(params, np.ndarray):
+            self.params = None
+            vec = np.atleast_2d(np.asarray(params, dtype=np.float64))
+        else:
+            self.params = list(params)
+            vec = np.stack([p.vector() for p in self.params])
+        if vec.shape[1] != k.N_PARAMS:
+            raise ValueError(f'parameter vector must have {k.N_PARAMS} entries')
+        self.vector = np.ascontiguousarray(vec)
+        self.control_period = float(control_period)
+        base = self.params[0] if self.params else None
+        self.substeps = int(substeps if substeps is not None else (base.substeps if base else 10))
+        self.states = np.zeros((self.batch, k.N_STATES))
+        self.time = 0.0
+
+    @property
+    def batch(self) -> int:
+        return self.vector.shape[0]
+
+    def param(self, name: str) -> np.ndarray:
+        """Values of parameter ``name`` across the batch."""
+        return self.vector[:, INDEX[name]]
+
+    # --- states -----------------------------------------------------------------------
+    def equilibrium(self, position) -> np.ndarray:
+        """States (B, 4) at rest at ``position`` (rad): chamber B at tank pressure, chamber A
+        holding gravity and the friction offset dFc, so the boom stays where it is."""
+        q = np.broadcast_to(np.asarray(position, dtype=np.float64), (self.batch,))
+        out = np.zeros((self.batch, k.N_STATES))
+        for b in range(self.batch):
+            p = self.vector[b]
+            _, jac, _ = k.geometry(q[b], p)
+            gt, _ = k.gravity(q[b], p)
+            pb = p[k.PT]
+            pa = (gt / jac + pb * p[k.AB]) / p[k.AA]
+            out[b] = (q[b], 0.0, pa, pb)
+        return out
+
+    def reset(self, position=None) -> np.ndarray:
+        """Put the model at rest at ``position`` (default: the parameter file's initial
+        position) and time 0."""
+        if position is None:
+            position = [p.initial_position for p in self.params] if self.params else 0.0
+        self.states = self.equilibrium(position)
+        self.time = 0.0
+        return self.states
+
+    # --- integration ------------------------------------------------------------------
+    def step(self, u, tau_ext=0.0) -> np.ndarray:
+        """Advance every batch member by one control period with valve command ``u`` (clipped
+        to [-1, 1]) and external joint torque ``tau_ext`` (N m) held over the period."""
+        uu = np.clip(np.broadcast_to(np.asarray(u, dtype=np.float64), (self.batch,)), -1.0, 1.0)
+        tt = np.broadcast_to(np.asarray(tau_ext, dtype=np.float64), (self.batch,))
+        k.step_batch(self.states, np.ascontiguousarray(uu), np.ascontiguousarray(tt),
+                     self.vector, self.control_period, self.substeps)
+        self.time += self.control_period
+        return self.states
+
+    def simulate(self, u, x0=None, load: Optional[LoadFunction] = None,
+                 tau_ext=None) -> np.ndarray:
+        """Simulate from a command time series.
+
+        ``u``: (N,) or (B, N) valve commands, one per control period. ``x0``: (B, 4) or (4,)
+        initial states (default: rest at the initial position). ``load``: optional external
+        load function (t, states) -> torque (B,), evaluated once per period (zero-order hold);
+        ``tau_ext``: or a precomputed (N,) / (B, N) torque series. Returns (B, N + 1, 4).
+        """
+        u = np.asarray(u, dtype=np.float64)
+        n = u.shape[-1]
+        u2 = np.ascontiguousarray(np.broadcast_to(u, (self.batch, n)))
+        x = self.reset() if x0 is None else np.array(np.broadcast_to(
+            np.asarray(x0, dtype=np.float64), (self.batch, k.N_STATES)))
+        if load is None:
+            tau = np.zeros((self.batch, n)) if tau_ext is None else np.ascontiguousarray(
+                np.broadcast_to(np.asarray(tau_ext, dtype=np.float64), (self.batch, n)))
+            return k.simulate_batch(np.ascontiguousarray(x), u2, tau, self.vector,
+                                    self.control_period, self.substeps)
+        out = np.empty((self.batch, n + 1, k.N_STATES))
+        self.states = np.ascontiguousarray(x)
+        out[:, 0] = self.states
+        for i in range(n):
+            tau_i = np.broadcast_to(np.asarray(load(i * self.control_period, self.states),
+                                               dtype=np.float64), (self.batch,))
+            k.step_batch(self.states, np.clip(u2[:, i], -1, 1), np.ascontiguousarray(tau_i),
+                         self.vector, self.control_period, self.substeps)
+            out[:, i + 1] = self.states
+        return out
+
+    # --- outputs ----------------------------------------------------------------------
+    def outputs(self, states=None) -> dict[str, np.ndarray]:
+        """Physical outputs of states (..., 4): stroke (m), rod speed (m/s), cylinder force
+        (N), joint torque from the cylinder (N m, A5), supply pressure (Pa)."""
+        s = self.states if states is None else np.asarray(states)
+        p = self.vector
+        shape = s.shape[:-1]
+        pv = p.reshape((p.shape[0],) + (1,) * (len(shape) - 1) + (p.shape[1],)) \
+            if len(shape) > 1 else p
+        q = s[..., 0]
+        a, b, phi0, lmin = (pv[..., k.A_], pv[..., k.B_], pv[..., k.PHI0], pv[..., k.LMIN])
+        ang = q + phi0
+        length = np.sqrt(a * a + b * b - 2 * a * b * np.cos(ang))
+        jac = a * b * np.sin(ang) / length
+        force = s[..., 2] * pv[..., k.AA] - s[..., 3] * pv[..., k.AB]
+        return {'stroke': length - lmin, 'rod_speed': jac * s[..., 1], 'force': force,
+                'torque': jac * force, 'supply_pressure': np.broadcast_to(pv[..., k.PS], shape)}
+
+
+def control_terms(p: np.ndarray, q: float, qd: float, qdd: float, pa: float, pb: float,
+                  u_sign: float) -> tuple[float, float]:
+    """(f, gu) of the input-output form q''' = f + gu u, MODELS.md (A17)-(A19) (seed 000
+    eqs. {21}-{27}): the model-based part of the sliding-mode laws.
+
+    ``p`` is a nominal parameter vector (never the plant's true one); ``u_sign`` selects the
+    valve coefficient K+ (>= 0) or K- (< 0), as the seed notes for gu.
+    """
+    x, jac, djac = k.geometry(q, p)
+    va = p[k.VA0] + p[k.AA] * x
+    beta = p[k.BETA]
+    force = pa * p[k.AA] - pb * p[k.AB]
+    xd = jac * qd
+    pb_dot = (p[k.AB] * xd + p[k.CIL] * (pa - pb) - (pb - p[k.PT]) / p[k.RB]) / p[k.CB]
+    f_f = (p[k.AA] * beta / va) * (p[k.AA] * xd + p[k.CIL] * (pa - pb) + p[k.CEL] * pa) \
+        + p[k.AB] * pb_dot
+    g_a = k.valve_gain(1.0 if u_sign >= 0 else -1.0, pa, p)
+    g_f = p[k.AA] * beta * g_a / va
+    _, gq = k.gravity(q, p)
+    s = math.tanh(qd / p[k.VEPS])
+    fv = p[k.FV] + p[k.DFV] * s
+    m = k.inertia(p)
+    f = (djac * qd * force - jac * f_f - gq * qd - fv * qdd) / m
+    gu = jac * g_f / m
+    return f, gu
+
+
+def acceleration(p: np.ndarray, q: float, qd: float, pa: float, pb: float) -> float:
+    """Model-based joint acceleration from measured pressures, (A1): q'' = (J F - G - Ff)/M."""
+    x, jac, _ = k.geometry(q, p)
+    gt, _ = k.gravity(q, p)
+    force = pa * p[k.AA] - pb * p[k.AB]
+    return (jac * force - gt - k.friction(qd, p)) / k.inertia(p)
+
+
+__all__ = ['ForestryCrane', 'control_terms', 'acceleration', 'VECTOR_FIELDS', 'STATE_NAMES']
