@@ -113,7 +113,7 @@ class CraneParams:
     smoothing_speed: float = 0.002        # rad/s
     encoder_counts_per_rev: float = 4000.0
     pressure_noise_std: float = 2.0e4     # Pa
-    pressure_range: tuple[float, float] = (0.0, 25.0e6)  # Pa
+    pressure_range: tuple[float, float] = (-1.0e5, 25.0e6)  # Pa
     initial_position: float = 0.0         # rad
     substeps: int = 10
 

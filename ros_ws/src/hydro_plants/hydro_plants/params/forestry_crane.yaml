@@ -73,7 +73,7 @@ friction:
 sensors:
   encoder_counts_per_rev: 4000   # [S] 4000 pulses/rev -> 1.57 mrad
   pressure_noise_std: 2.0e4      # Pa, transducer noise (0.2 bar, 0.08 % of 250 bar) [A]
-  pressure_range: [0.0, 25.0e6]  # Pa, 0-250 bar transducers [A]
+  pressure_range: [-1.0e5, 25.0e6]  # Pa, -1..250 bar (compound range, reads vacuum in B) [A]
 
 initial:
   position: 0.0      # rad, the plant starts at rest at this angle, pressures in equilibrium

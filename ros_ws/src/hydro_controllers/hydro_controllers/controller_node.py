@@ -1,0 +1,205 @@
+"""Controller node: runs one controller family against a machine's topics.
+
+Thin ROS adapter around a plain controller object (:func:`hydro_controllers.registry.
+make_controller`). Each period it joins the joint state and pressures of one stamp with the
+reference for that stamp (lockstep) or the latest reference (realtime), calls
+``controller.update`` and publishes the command with the same stamp; ``header.frame_id``
+names the controller, so the recording shows who commanded each period.
+
+Swapping controllers: start another controller node on the same topics. It runs in shadow
+(computing, not publishing) for ``warmup_periods``, then, at or after ``activate_at`` (sim
+seconds; negative = as soon as warm), claims ``<ns>/controller/active`` (transient-local) and
+publishes. A controller that sees a newer claim by another stops publishing. Both publish for
+at most the periods the claim takes to arrive, and the plant takes the first answer to each
+stamp, so the plant never misses a period.
+
+Its inputs are attached only once its command publisher is matched by the plant, so a plant
+that sees this node subscribed knows the whole loop is connected.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import FluidPressure, JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from hydro_msgs_py import convert, qos
+from hydro_msgs_py.domain import Measurement
+from hydro_msgs_py.interfaces import machine_interface
+from hydro_controllers.registry import make_controller
+
+NS = 1_000_000_000
+
+
+class ControllerNode(Node):
+    def __init__(self) -> None:
+        super().__init__('controller')
+        P = self.declare_parameter
+        self.machine = P('machine', 'forestry_crane').value
+        self.family = P('family', 'smc1_sd').value
+        params_file = P('params_file', '').value
+        self.mode = P('mode', 'lockstep').value
+        rate = float(P('control_rate', 1000.0).value)
+        self.controller_id = P('controller_id', '').value or self.family
+        self.activate_at = float(P('activate_at', -1.0).value)
+        self.warmup = int(P('warmup_periods', 0).value)
+        if self.mode not in qos.MODES:
+            raise ValueError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
+        self.mi = mi = machine_interface(self.machine)
+        self.controller = make_controller(self.family, params_file or None, machine=self.machine,
+                                          control_period=1.0 / rate)
+        self.dq = qos.data_qos(self.mode)
+        self.pub_cmd = self.create_publisher(JointState, mi.command, self.dq)
+        self.pub_active = self.create_publisher(DiagnosticArray, mi.active_controller,
+                                                qos.latched_qos())
+        self.create_subscription(DiagnosticArray, mi.active_controller, self._on_claim,
+                                 qos.latched_qos())
+        self.meas: dict[int, dict] = {}
+        self.refs: dict[int, object] = {}
+        self.latest_ref = None
+        self.active = False
+        self.handed_over = False
+        self.claim_stamp = -1
+        self.computed = 0
+        self.published = 0
+        self.failures = 0
+        self.t0_ns: int | None = None
+        self.attached = False
+        self._cmd = JointState(name=list(mi.commands))
+        self._cmd.header.frame_id = self.controller_id
+        self.timer = self.create_timer(0.02, self._attach_when_matched)
+
+    # --- connection -------------------------------------------------------------------
+    def _attach_when_matched(self) -> None:
+        if self.attached or self.pub_cmd.get_subscription_count() < 1:
+            return
+        self.attached = True
+        self.timer.cancel()
+        mi = self.mi
+        self.create_subscription(JointState, mi.joint_states, self._on_joint_state, self.dq)
+        for name in mi.pressures:
+            self.create_subscription(FluidPressure, mi.pressure(name),
+                                     lambda msg, n=name: self._on_pressure(n, msg), self.dq)
+        self.create_subscription(JointTrajectory, mi.reference, self._on_reference, self.dq)
+        self.get_logger().info(f'{self.controller_id} ({self.family}) attached to '
+                               f'{mi.namespace}')
+
+    # --- inputs -----------------------------------------------------------------------
+    def _entry(self, stamp: int) -> dict:
+        e = self.meas.get(stamp)
+        if e is None:
+            e = self.meas[stamp] = {'p': {}}
+        return e
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        e = self._entry(stamp)
+        e['js'] = msg
+        self._try(stamp)
+
+    def _on_pressure(self, name: str, msg: FluidPressure) -> None:
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        self._entry(stamp)['p'][name] = msg.fluid_pressure
+        self._try(stamp)
+
+    def _on_reference(self, msg: JointTrajectory) -> None:
+        try:
+            ref = convert.from_reference_msg(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'ignoring bad reference: {exc}')
+            return
+        self.latest_ref = ref
+        if self.mode == 'lockstep':
+            self.refs[ref.stamp_ns] = ref
+            self._try(ref.stamp_ns)
+
+    def _on_claim(self, msg: DiagnosticArray) -> None:
+        if not msg.status:
+            return
+        name, message, _ = convert.status_values(msg)
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        if name != self.controller_id and message == 'active' and stamp >= self.claim_stamp \
+                and self.active:
+            self.active = False
+            self.handed_over = True
+            self.get_logger().info(f'{self.controller_id}: {name} took over at '
+                                   f't={stamp / NS:.3f} s; stopping my commands')
+
+    # --- control ----------------------------------------------------------------------
+    def _try(self, stamp: int) -> None:
+        e = self.meas.get(stamp)
+        if e is None or 'js' not in e or len(e['p']) < len(self.mi.pressures):
+            return
+        if self.mode == 'lockstep':
+            ref = self.refs.pop(stamp, None)
+            if ref is None:
+                return
+        else:
+            ref = self.latest_ref
+            if ref is None:
+                return
+        del self.meas[stamp]
+        for old in [s for s in self.meas if s < stamp]:
+            del self.meas[old]
+        for old in [s for s in self.refs if s < stamp]:
+            del self.refs[old]
+        js = e['js']
+        m = Measurement(stamp_ns=stamp, position=list(js.position), velocity=list(js.velocity),
+                        effort=list(js.effort), pressures=e['p'])
+        if self.t0_ns is None:
+            self.t0_ns = stamp if self.mode == 'realtime' else 0
+        t = (stamp - self.t0_ns) / NS
+        try:
+            values = self.controller.update(t, m, ref)
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f'non-finite command {values}')
+        except Exception as exc:  # a failing law must not take the loop down silently
+            self.failures += 1
+            if self.failures <= 5:
+                self.get_logger().error(f'{self.controller_id}: control law failed at '
+                                        f't={t:.4f}: {exc}; sending neutral')
+            values = [0.0] * len(self.mi.commands)
+        self.computed += 1
+        if not self.active and not self.handed_over and self.computed > self.warmup \
+                and t >= self.activate_at:
+            self.active = True
+            self.claim_stamp = stamp
+            self.pub_active.publish(convert.status_msg(
+                stamp, self.controller_id, 'active',
+                {'family': self.family, 'since_s': f'{t:.6f}'}))
+            self.get_logger().info(f'{self.controller_id} active at t={t:.3f} s')
+        if self.active:
+            self._cmd.header.stamp = js.header.stamp
+            self._cmd.position = [float(v) for v in values]
+            self.pub_cmd.publish(self._cmd)
+            self.published += 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as exc:
+        print(f'controller_node: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.get_logger().info(f'{node.controller_id}: computed {node.computed}, '
+                                   f'published {node.published}, failures {node.failures}')
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""Reference node: publishes the desired trajectory with the derivatives the laws need.
+
+Thin ROS adapter around a trajectory object (:mod:`hydro_controllers.trajectories`). It is
+driven by the plant's tick, so reference and measurement stamps match exactly:
+
+* lockstep: on ``/clock`` = t it publishes the reference for t + h (one period of preview, so
+  the reference is off the loop's critical path; on the first tick also for t itself);
+* realtime: on each joint-state message stamped s it publishes the reference for trajectory
+  time s - s0 + h, stamped s + h (the controller uses the latest one).
+
+Each message is a ``trajectory_msgs/JointTrajectory`` with two points, at the stamp and one
+period later, so the controller gets the jerk as well (see :mod:`hydro_msgs_py.convert`).
+Its ``/clock`` input is attached only once ``min_subscribers`` subscribers (controller,
+recorder) are matched to its output.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+import rclpy
+import yaml
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from hydro_msgs_py import convert, qos
+from hydro_msgs_py.domain import Reference
+from hydro_msgs_py.interfaces import machine_interface
+from hydro_controllers.trajectories import default_trajectory, make_trajectory
+
+NS = 1_000_000_000
+
+
+def load_trajectory_spec(text: str) -> dict | None:
+    """'' -> None (machine default); a path to a YAML/JSON file; or inline YAML/JSON."""
+    text = text.strip()
+    if not text:
+        return None
+    if not text.lstrip().startswith(('{', '[')) and (text.endswith(('.yaml', '.yml', '.json'))):
+        with open(text) as f:
+            return yaml.safe_load(f)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return yaml.safe_load(text)
+
+
+class ReferenceNode(Node):
+    def __init__(self) -> None:
+        super().__init__('reference')
+        P = self.declare_parameter
+        self.machine = P('machine', 'forestry_crane').value
+        self.mode = P('mode', 'lockstep').value
+        rate = float(P('control_rate', 1000.0).value)
+        self.min_subs = int(P('min_subscribers', 1).value)
+        spec = load_trajectory_spec(P('trajectory', '').value)
+        self.traj = default_trajectory(self.machine) if spec is None else make_trajectory(spec)
+        self.mi = mi = machine_interface(self.machine)
+        self.h_ns = int(round(NS / rate))
+        self.pub = self.create_publisher(JointTrajectory, mi.reference, qos.data_qos(self.mode))
+        self.first = True
+        self.s0: int | None = None
+        self.count = 0
+        self.attached = False
+        self.timer = self.create_timer(0.02, self._attach_when_matched)
+
+    def _attach_when_matched(self) -> None:
+        if self.attached or self.pub.get_subscription_count() < self.min_subs:
+            return
+        self.attached = True
+        self.timer.cancel()
+        if self.mode == 'lockstep':
+            self.create_subscription(Clock, self.mi.clock, self._on_clock, qos.clock_qos())
+        else:
+            self.create_subscription(JointState, self.mi.joint_states, self._on_tick,
+                                     qos.data_qos('realtime'))
+        self.get_logger().info('reference attached')
+
+    def sample(self, stamp_ns: int, traj_ns: int) -> Reference:
+        pos, vel, acc, jerk = self.traj.sample(traj_ns / NS)
+        return Reference(stamp_ns=stamp_ns, position=[pos], velocity=[vel], acceleration=[acc],
+                         jerk=[jerk])
+
+    def publish(self, stamp_ns: int, traj_ns: int) -> None:
+        now = self.sample(stamp_ns, traj_ns)
+        nxt = self.sample(stamp_ns + self.h_ns, traj_ns + self.h_ns)
+        self.pub.publish(convert.reference_msg(now, nxt, self.mi.joints))
+        self.count += 1
+
+    def _on_clock(self, msg: Clock) -> None:
+        t = convert.from_time(msg.clock)
+        if self.first:
+            self.first = False
+            self.publish(t, t)
+        self.publish(t + self.h_ns, t + self.h_ns)
+
+    def _on_tick(self, msg: JointState) -> None:
+        s = convert.from_time(msg.header.stamp)
+        if self.s0 is None:
+            self.s0 = s
+        self.publish(s + self.h_ns, s - self.s0 + self.h_ns)
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    node = None
+    try:
+        node = ReferenceNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, OSError, yaml.YAMLError) as exc:
+        print(f'reference_node: bad trajectory: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""Machine adapters: everything the plant node needs of one machine, without ROS.
+
+An adapter owns the model object, the sensors and the external load, and turns the model's
+state into a :class:`~hydro_msgs_py.domain.Measurement`. The plant node is generic over
+adapters; adding a machine means adding an adapter here.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from hydro_msgs_py.domain import Measurement
+from hydro_msgs_py.interfaces import MachineInterface, machine_interface
+
+from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
+from hydro_plants.loads import make_load
+from hydro_plants.sensors import CraneSensors
+
+
+class CraneAdapter:
+    """Forestry crane boom (seed 000) behind the plant node."""
+
+    machine = 'forestry_crane'
+    command_range = (-1.0, 1.0)
+    neutral = 0.0
+
+    def __init__(self, params_file: str | None, preset: str | None, control_period: float,
+                 seed: int, load: Any = None, sensor_noise: bool = True):
+        self.interface: MachineInterface = machine_interface(self.machine)
+        self.params = load_crane_params(params_file or None, preset or None)
+        self.model = ForestryCrane(self.params, control_period=control_period)
+        self.sensors = CraneSensors.from_params(self.params, seed=seed, noise=sensor_noise)
+        self.load = make_load(load)
+        self.model.reset()
+
+    def measure(self, stamp_ns: int) -> Measurement:
+        state = self.model.states[0]
+        q, pressures = self.sensors.measure(state, self.params.supply_pressure)
+        out = self.model.outputs()
+        force = float(out['force'][0])
+        return Measurement(stamp_ns=stamp_ns, position=[q], velocity=[], effort=[force],
+                           pressures=pressures, torque=[float(out['torque'][0])])
+
+    def step(self, t: float, command: list[float]) -> None:
+        tau = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
+        self.model.step(command[0], tau)
+
+    def true_state(self) -> dict[str, float]:
+        s = self.model.states[0]
+        return {'position': float(s[0]), 'velocity': float(s[1]),
+                'chamber_a_pressure': float(s[2]), 'chamber_b_pressure': float(s[3])}
+
+    def finite(self) -> bool:
+        import numpy as np
+        return bool(np.all(np.isfinite(self.model.states)))
+
+
+ADAPTERS = {'forestry_crane': CraneAdapter}
+
+
+def make_adapter(machine: str, **kwargs) -> CraneAdapter:
+    if machine not in ADAPTERS:
+        raise ValueError(f'unknown machine {machine!r}; known: {sorted(ADAPTERS)}')
+    return ADAPTERS[machine](**kwargs)

@@ -1,0 +1,335 @@
+"""Plant node: simulates one machine and publishes what its sensors measure.
+
+Thin ROS adapter around a machine adapter (:mod:`hydro_plants.machines`) and the command
+supervisor (:mod:`hydro_plants.supervision`). Two modes:
+
+* ``lockstep`` (default): the node owns simulation time. Each control period it publishes
+  ``/clock``, the joint state, pressures and joint torque stamped with simulation time, then
+  waits (at most ``lockstep_timeout`` wall seconds) for the command answering that stamp
+  before it integrates the period. Same seed, same recording.
+* ``realtime``: a wall-clock loop at the control rate; the latest command is held; deadline
+  misses and command age are measured.
+
+Before time starts it waits until the graph is connected (``min_*_subscribers``). At the end
+(``duration``), on SIGINT/SIGTERM or on failure it writes ``summary_path`` (JSON: message
+counts per topic, watchdog events, bad-command counters, realtime statistics).
+
+Run: ``ros2 run hydro_plants plant_node --ros-args -p params_file:=crane.yaml`` or
+``python -m hydro_plants.plant_node --ros-args -p duration:=10.0``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sys
+import time
+from collections import Counter
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import FluidPressure, JointState
+
+from hydro_msgs_py import convert, qos
+from hydro_msgs_py.convert import to_time
+from hydro_plants.machines import make_adapter
+from hydro_plants.paramfile import ParameterError
+from hydro_plants.supervision import CommandSupervisor
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_PARAMS, EXIT_NOT_CONNECTED = 0, 1, 2, 3
+
+
+class PlantNode(Node):
+    """ROS adapter of a simulated machine."""
+
+    def __init__(self) -> None:
+        super().__init__('plant')
+        P = self.declare_parameter
+        self.machine = P('machine', 'forestry_crane').value
+        self.mode = P('mode', 'lockstep').value
+        self.rate = float(P('control_rate', 1000.0).value)
+        self.duration = float(P('duration', 10.0).value)
+        self.seed = int(P('seed', 0).value)
+        self.watchdog_periods = int(P('watchdog_periods', 10).value)
+        self.lockstep_timeout = float(P('lockstep_timeout', 0.5).value)
+        self.start_timeout = float(P('start_timeout', 60.0).value)
+        self.min_state_subs = int(P('min_state_subscribers', 1).value)
+        self.min_clock_subs = int(P('min_clock_subscribers', 0).value)
+        self.min_topic_subs = int(P('min_topic_subscribers', 0).value)
+        self.summary_path = P('summary_path', '').value
+        self.status_period = float(P('status_period', 0.1).value)
+        params_file = P('params_file', '').value
+        preset = P('preset', '').value
+        load = P('load', '').value
+        noise = bool(P('sensor_noise', True).value)
+        if self.mode not in qos.MODES:
+            raise ParameterError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
+        if not (self.rate > 0 and math.isfinite(self.rate)):
+            raise ParameterError(f'control_rate must be > 0, not {self.rate}')
+        self.period_ns = int(round(1e9 / self.rate))
+        self.adapter = make_adapter(self.machine, params_file=params_file, preset=preset,
+                                    control_period=self.period_ns / 1e9, seed=self.seed,
+                                    load=load or None, sensor_noise=noise)
+        lo, hi = self.adapter.command_range
+        mi = self.mi = self.adapter.interface
+        self.supervisor = CommandSupervisor(len(mi.commands), lo, hi, self.adapter.neutral,
+                                            self.watchdog_periods)
+        dq = qos.data_qos(self.mode)
+        self.pub_clock = self.create_publisher(Clock, mi.clock, qos.clock_qos(self.mode)) \
+            if self.mode == 'lockstep' else None
+        self.pub_js = self.create_publisher(JointState, mi.joint_states, dq)
+        self.pub_p = {n: self.create_publisher(FluidPressure, mi.pressure(n), dq)
+                      for n in mi.pressures}
+        self.pub_tq = self.create_publisher(WrenchStamped, mi.joint_torque, dq) \
+            if mi.torque_frames else None
+        self.pub_status = self.create_publisher(DiagnosticArray, mi.plant_status,
+                                                qos.status_qos())
+        self.sub_cmd = self.create_subscription(JointState, mi.command, self._on_command, dq)
+        self.counts: Counter = Counter()
+        self.sources: dict[str, dict] = {}
+        self.pending: dict[int, list[float]] = {}
+        self.latest: tuple[int, list[float]] | None = None
+        self.new_command = False
+        self.late_commands = 0
+        self.expect_ns = 0
+        self.k = 0
+        self.finished = False
+        self.failure = ''
+        self.rt = {'deadline_misses': 0, 'max_lateness_s': 0.0, 'command_age_s': []}
+        # reusable messages (publish serialises at once, so mutating them is safe)
+        self._js = JointState(name=list(mi.joints))
+        self._pm = {n: FluidPressure() for n in mi.pressures}
+        for n, m in self._pm.items():
+            m.header.frame_id = n
+        self._tq = WrenchStamped()
+        if mi.torque_frames:
+            self._tq.header.frame_id = mi.torque_frames[0]
+        self._clock = Clock()
+        self.executor_ = SingleThreadedExecutor()
+        self.executor_.add_node(self)
+
+    # --- inputs -----------------------------------------------------------------------
+    def _on_command(self, msg: JointState) -> None:
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        values = list(msg.position)
+        src = msg.header.frame_id or '?'
+        info = self.sources.get(src)
+        if info is None:
+            info = self.sources[src] = {'first_stamp_s': stamp / 1e9, 'count': 0}
+            self.get_logger().info(f'commands from controller {src!r} start at t={stamp/1e9:.3f} s')
+        info['count'] += 1
+        info['last_stamp_s'] = stamp / 1e9
+        if self.mode == 'lockstep':
+            if stamp < self.expect_ns:
+                self.late_commands += 1
+            elif stamp not in self.pending:   # the first answer to a stamp wins
+                self.pending[stamp] = values
+        else:
+            self.latest = (stamp, values)
+            self.new_command = True
+
+    # --- outputs ----------------------------------------------------------------------
+    def publish_measurement(self, stamp_ns: int) -> None:
+        m = self.adapter.measure(stamp_ns)
+        st = to_time(stamp_ns)
+        if self.pub_clock is not None:
+            self._clock.clock = st
+            self.pub_clock.publish(self._clock)
+            self.counts[self.mi.clock] += 1
+        js = self._js
+        js.header.stamp = st
+        js.position = m.position
+        js.velocity = m.velocity
+        js.effort = m.effort
+        self.pub_js.publish(js)
+        self.counts[self.mi.joint_states] += 1
+        for n, pub in self.pub_p.items():
+            msg = self._pm[n]
+            msg.header.stamp = st
+            msg.fluid_pressure = m.pressures[n]
+            pub.publish(msg)
+            self.counts[self.mi.pressure(n)] += 1
+        if self.pub_tq is not None:
+            self._tq.header.stamp = st
+            self._tq.wrench.torque.z = m.torque[0]
+            self.pub_tq.publish(self._tq)
+            self.counts[self.mi.joint_torque] += 1
+
+    def publish_status(self, stamp_ns: int, message: str = 'running') -> None:
+        r = self.supervisor.report
+        level = 1 if self.supervisor.tripped else 0
+        msg = convert.status_msg(stamp_ns, f'{self.machine}/plant', message, {
+            'mode': self.mode, 'period': self.k, 'watchdog_tripped': self.supervisor.tripped,
+            'missed_periods': r.missed_periods, 'rejected_nonfinite': r.rejected_nonfinite,
+            'clamped': r.clamped, 'deadline_misses': self.rt['deadline_misses']}, level=level)
+        self.pub_status.publish(msg)
+        self.counts[self.mi.plant_status] += 1
+
+    # --- start condition --------------------------------------------------------------
+    def connected(self) -> bool:
+        if self.pub_js.get_subscription_count() < self.min_state_subs:
+            return False
+        if self.pub_clock is not None and self.pub_clock.get_subscription_count() < self.min_clock_subs:
+            return False
+        pubs = [*self.pub_p.values(), self.pub_status] + ([self.pub_tq] if self.pub_tq else [])
+        return all(p.get_subscription_count() >= self.min_topic_subs for p in pubs)
+
+    def wait_for_graph(self) -> bool:
+        deadline = time.monotonic() + self.start_timeout
+        while rclpy.ok() and not self.connected():
+            if time.monotonic() > deadline:
+                self.failure = (f'graph not connected after {self.start_timeout:.0f} s: '
+                                f'joint_states has {self.pub_js.get_subscription_count()} '
+                                f'subscribers (needs {self.min_state_subs})')
+                return False
+            self.executor_.spin_once(timeout_sec=0.05)
+        return True
+
+    # --- loops ------------------------------------------------------------------------
+    def n_periods(self) -> int | None:
+        return int(round(self.duration * self.rate)) if self.duration > 0 else None
+
+    def run_lockstep(self) -> None:
+        n = self.n_periods()
+        status_every = max(1, int(round(self.status_period * self.rate)))
+        poll = min(self.lockstep_timeout, 0.002)
+        while rclpy.ok() and (n is None or self.k < n):
+            t_ns = self.k * self.period_ns
+            self.expect_ns = t_ns
+            self.publish_measurement(t_ns)
+            if self.k % status_every == 0:
+                self.publish_status(t_ns)
+            timeout = poll if self.supervisor.tripped else self.lockstep_timeout
+            deadline = time.monotonic() + timeout
+            while t_ns not in self.pending:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    break
+                self.executor_.spin_once(timeout_sec=remaining)
+            values = self.pending.pop(t_ns, None)
+            for stale in [s for s in self.pending if s < t_ns]:
+                del self.pending[stale]
+            command = self.supervisor.command_for_period(t_ns / 1e9, values)
+            self.adapter.step(t_ns / 1e9, command)
+            self.k += 1
+            if not self.adapter.finite():
+                self.failure = f'model state became non-finite at t={t_ns/1e9:.4f} s'
+                return
+
+    def run_realtime(self) -> None:
+        n = self.n_periods()
+        period = self.period_ns / 1e9
+        status_every = max(1, int(round(self.status_period * self.rate)))
+        ages = self.rt['command_age_s']
+        next_t = time.perf_counter()
+        while rclpy.ok() and (n is None or self.k < n):
+            next_t += period
+            while True:
+                remaining = next_t - time.perf_counter()
+                if remaining <= 0:
+                    break
+                self.executor_.spin_once(timeout_sec=remaining)
+            lateness = time.perf_counter() - next_t
+            if lateness > period:
+                self.rt['deadline_misses'] += 1
+                self.rt['max_lateness_s'] = max(self.rt['max_lateness_s'], lateness)
+                if lateness > 10 * period:   # far behind: re-anchor instead of bursting
+                    next_t = time.perf_counter()
+            now_ns = self.get_clock().now().nanoseconds
+            values = None
+            if self.new_command and self.latest is not None:
+                values = self.latest[1]
+                ages.append((now_ns - self.latest[0]) / 1e9)
+                self.new_command = False
+            command = self.supervisor.command_for_period(self.k * period, values)
+            self.adapter.step(self.k * period, command)
+            self.k += 1
+            self.publish_measurement(now_ns)
+            if self.k % status_every == 0:
+                self.publish_status(now_ns)
+            if not self.adapter.finite():
+                self.failure = f'model state became non-finite at period {self.k}'
+                return
+
+    # --- summary ----------------------------------------------------------------------
+    def summary(self) -> dict:
+        r = self.supervisor.report
+        ages = sorted(self.rt['command_age_s'])
+        rt = {'deadline_misses': self.rt['deadline_misses'],
+              'max_lateness_s': self.rt['max_lateness_s']}
+        if ages:
+            rt.update(command_age_mean_s=sum(ages) / len(ages),
+                      command_age_p99_s=ages[min(len(ages) - 1, int(0.99 * len(ages)))],
+                      command_age_max_s=ages[-1])
+        return {
+            'machine': self.machine, 'mode': self.mode, 'control_rate_hz': self.rate,
+            'periods': self.k, 'simulated_s': self.k * self.period_ns / 1e9,
+            'finished': self.finished, 'failure': self.failure,
+            'published': dict(self.counts),
+            'supervisor': {'rejected_nonfinite': r.rejected_nonfinite, 'clamped': r.clamped,
+                           'wrong_length': r.wrong_length, 'missed_periods': r.missed_periods,
+                           'watchdog_trips': r.watchdog_trips, 'events': r.events,
+                           'watchdog_periods': self.watchdog_periods},
+            'late_commands': self.late_commands,
+            'controllers': self.sources,
+            'realtime': rt if self.mode == 'realtime' else None,
+            'final_state': self.adapter.true_state(),
+        }
+
+    def write_summary(self) -> None:
+        if not self.summary_path:
+            return
+        tmp = self.summary_path + '.tmp'
+        with open(tmp, 'w') as f:
+            json.dump(self.summary(), f, indent=1)
+        os.replace(tmp, self.summary_path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    rclpy.init(args=argv if argv is not None else sys.argv, signal_handler_options=None)
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+    node = None
+    code = EXIT_OK
+    try:
+        node = PlantNode()
+        log = node.get_logger()
+        log.info(f'{node.machine} plant, {node.mode} at {node.rate:g} Hz, '
+                 f'duration {node.duration:g} s; waiting for the graph')
+        if not node.wait_for_graph():
+            log.error(node.failure)
+            code = EXIT_NOT_CONNECTED
+        else:
+            log.info('graph connected; time starts')
+            t0 = time.perf_counter()
+            (node.run_lockstep if node.mode == 'lockstep' else node.run_realtime)()
+            wall = time.perf_counter() - t0
+            if node.failure:
+                log.error(node.failure)
+                code = EXIT_FAILED
+            else:
+                node.finished = True
+                node.publish_status(node.k * node.period_ns, 'finished')
+                log.info(f'finished {node.k} periods in {wall:.2f} s wall '
+                         f'({node.k / max(wall, 1e-9):.0f} periods/s)')
+    except ParameterError as exc:
+        print(f'plant_node: bad parameters: {exc}', file=sys.stderr)
+        code = EXIT_BAD_PARAMS
+    except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None:
+            node.failure = node.failure or 'interrupted'
+    finally:
+        if node is not None:
+            node.write_summary()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
