@@ -13,8 +13,9 @@ publishes. A controller that sees a newer claim by another stops publishing. Bot
 at most the periods the claim takes to arrive, and the plant takes the first answer to each
 stamp, so the plant never misses a period.
 
-Its inputs are attached only once its command publisher is matched by the plant, so a plant
-that sees this node subscribed knows the whole loop is connected.
+Its inputs are attached only once its command publisher is matched by ``min_command_subscribers``
+subscribers (the plant, and the recorder when there is one), so a plant that sees this node
+subscribed knows the whole loop is connected.
 """
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ class ControllerNode(Node):
         self.controller_id = P('controller_id', '').value or self.family
         self.activate_at = float(P('activate_at', -1.0).value)
         self.warmup = int(P('warmup_periods', 0).value)
+        self.min_cmd_subs = int(P('min_command_subscribers', 1).value)
         if self.mode not in qos.MODES:
             raise ValueError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
         self.mi = mi = machine_interface(self.machine)
@@ -76,7 +78,7 @@ class ControllerNode(Node):
 
     # --- connection -------------------------------------------------------------------
     def _attach_when_matched(self) -> None:
-        if self.attached or self.pub_cmd.get_subscription_count() < 1:
+        if self.attached or self.pub_cmd.get_subscription_count() < self.min_cmd_subs:
             return
         self.attached = True
         self.timer.cancel()

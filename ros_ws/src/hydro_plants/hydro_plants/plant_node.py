@@ -198,12 +198,15 @@ class PlantNode(Node):
         n = self.n_periods()
         status_every = max(1, int(round(self.status_period * self.rate)))
         poll = min(self.lockstep_timeout, 0.002)
+        progress_every = status_every * max(1, int(round(1.0 / self.status_period)))
         while rclpy.ok() and (n is None or self.k < n):
             t_ns = self.k * self.period_ns
             self.expect_ns = t_ns
             self.publish_measurement(t_ns)
             if self.k % status_every == 0:
                 self.publish_status(t_ns)
+                if self.k % progress_every == 0:
+                    self.get_logger().info(f'progress t={t_ns / 1e9:.1f}')
             timeout = poll if self.supervisor.tripped else self.lockstep_timeout
             deadline = time.monotonic() + timeout
             while t_ns not in self.pending:
@@ -252,6 +255,8 @@ class PlantNode(Node):
             self.publish_measurement(now_ns)
             if self.k % status_every == 0:
                 self.publish_status(now_ns)
+                if self.k % max(1, int(round(self.rate))) == 0:
+                    self.get_logger().info(f'progress t={self.k * period:.1f}')
             if not self.adapter.finite():
                 self.failure = f'model state became non-finite at period {self.k}'
                 return

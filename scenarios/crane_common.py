@@ -1,0 +1,136 @@
+"""The forestry crane node set of one closed-loop run, shared by the crane scenarios.
+
+Starts recorder, plant, reference and controller(s) as separate processes (see
+:mod:`orchestration`), waits for the plant to finish, stops the rest, then writes the run
+report (``report.json``, ``report.md``, plots) from the recording.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+from orchestration import NodeSet, ScenarioError, install_signal_handlers, last_progress
+
+MACHINE = 'forestry_crane'
+NAMESPACE = '/crane'
+
+
+def default_run_dir(kind: str) -> Path:
+    return Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-{kind}'
+
+
+def add_common_args(ap: argparse.ArgumentParser) -> None:
+    ap.add_argument('--duration', type=float, default=10.0,
+                    help='simulated seconds (default 10)')
+    ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
+                    help='lockstep: plant owns time, deterministic (default); realtime: '
+                         'wall-clock loop at the control rate')
+    ap.add_argument('--rate', type=float, default=1000.0, help='control rate in Hz (default 1000)')
+    ap.add_argument('--seed', type=int, default=0, help='sensor-noise seed (default 0)')
+    ap.add_argument('--preset', default='nominal',
+                    help="plant configuration preset: 'nominal' or 'perturbed' (telescope 70 %%, "
+                         "outer boom moved, 130 kg logs; the paper's perturbed test)")
+    ap.add_argument('--plant-params', default='',
+                    help='plant parameter file (default: the packaged forestry_crane.yaml)')
+    ap.add_argument('--load', default='',
+                    help="external joint torque, e.g. 'step:torque=-3000,start=4' or "
+                         "'sine:amplitude=500,frequency=1' (N m, s, Hz)")
+    ap.add_argument('--trajectory', default='',
+                    help='trajectory spec (YAML/JSON text or file); default: the crane manoeuvre')
+    ap.add_argument('--watchdog-periods', type=int, default=10,
+                    help='periods without a valid command before the valve goes neutral')
+    ap.add_argument('--domain-id', type=int, default=None,
+                    help='ROS domain id (default: a free one reserved for this run)')
+    ap.add_argument('--out', type=Path, default=None,
+                    help='run folder (default runs/<date>-<kind>); must not exist or be empty')
+
+
+def prepare_out(out: Path | None, kind: str) -> Path:
+    out = out or default_run_dir(kind)
+    if out.exists() and any(out.iterdir()):
+        raise ScenarioError(f'run folder {out} exists and is not empty; choose another --out')
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def controller_params(args, family: str, controller_id: str, params_file: str = '',
+                      activate_at: float = -1.0, warmup: int = 0) -> dict:
+    return {'machine': MACHINE, 'family': family, 'params_file': params_file,
+            'mode': args.mode, 'control_rate': args.rate, 'controller_id': controller_id,
+            'activate_at': activate_at, 'warmup_periods': warmup,
+            'min_command_subscribers': 2, 'use_sim_time': args.mode == 'lockstep'}
+
+
+def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
+              quiet: bool = False) -> dict:
+    """Run one crane node set. ``controllers``: list of dicts with keys family, id and
+    optionally params_file, activate_at, warmup, start_delay_s (wall seconds after the run
+    starts; for swap-in controllers). Returns the plant summary."""
+    nodes = NodeSet(out, domain_id=args.domain_id)
+    install_signal_handlers(nodes)
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
+    say(f'scenario: run folder {out}  (ROS_DOMAIN_ID={nodes.domain_id}, localhost only)')
+    initial = [c for c in controllers if not c.get('start_delay_s')]
+    later = [c for c in controllers if c.get('start_delay_s')]
+    lockstep = args.mode == 'lockstep'
+    n_ctrl = len(initial)
+    try:
+        if record:
+            nodes.start('recorder', 'hydro_identification.recorder_node',
+                        {'output': str(out / 'bag'), 'machine': MACHINE}, namespace=NAMESPACE)
+        summary_path = out / 'plant_summary.json'
+        n_rec = 1 if record else 0
+        nodes.start('plant', 'hydro_plants.plant_node', {
+            'machine': MACHINE, 'mode': args.mode, 'control_rate': args.rate,
+            'duration': args.duration, 'seed': args.seed, 'params_file': args.plant_params,
+            'preset': args.preset, 'load': args.load, 'watchdog_periods': args.watchdog_periods,
+            'summary_path': str(summary_path),
+            'min_state_subscribers': n_ctrl + n_rec + (0 if lockstep else 1),
+            # reference: its time source + its own tick subscription; controllers: time source
+            'min_clock_subscribers': (2 + n_ctrl + n_rec) if lockstep else 0,
+            'min_topic_subscribers': n_rec,
+        }, namespace=NAMESPACE, ends_run=True)
+        nodes.start('reference', 'hydro_controllers.reference_node', {
+            'machine': MACHINE, 'mode': args.mode, 'control_rate': args.rate,
+            'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec,
+            'use_sim_time': lockstep}, namespace=NAMESPACE)
+        for c in initial:
+            nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
+                        controller_params(args, c['family'], c['id'], c.get('params_file', ''),
+                                          c.get('activate_at', -1.0), c.get('warmup', 0)),
+                        namespace=NAMESPACE, node_name=f"controller_{c['id']}")
+        plant_log = out / 'logs' / 'plant.log'
+        t_start = time.monotonic()
+        pending = list(later)
+        state = {'last': -1.0}
+
+        def progress():
+            for c in list(pending):
+                if time.monotonic() - t_start >= c['start_delay_s']:
+                    pending.remove(c)
+                    say(f"scenario: starting controller {c['id']} ({c['family']})")
+                    nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
+                                controller_params(args, c['family'], c['id'],
+                                                  c.get('params_file', ''),
+                                                  c.get('activate_at', -1.0),
+                                                  c.get('warmup', 50)),
+                                namespace=NAMESPACE, node_name=f"controller_{c['id']}")
+            t = last_progress(plant_log)
+            if t is not None and t > state['last'] and not quiet:
+                state['last'] = t
+                print(f'\rscenario: simulated {t:5.1f} / {args.duration:g} s', end='',
+                      file=sys.stderr, flush=True)
+
+        nodes.wait(timeout=120 + 30 * args.duration, progress=progress)
+        if not quiet:
+            print(file=sys.stderr)
+    finally:
+        nodes.stop()
+    rec = next((c for c in nodes.children if c.name == 'recorder'), None)
+    if rec is not None and rec.returncode not in (0, None):
+        raise ScenarioError(f'recorder exited with {rec.returncode}; see {rec.log}')
+    return json.loads(summary_path.read_text())
