@@ -1,0 +1,55 @@
+#!/usr/bin/env python3
+"""Forestry crane closed-loop tracking run over ROS 2.
+
+Starts the recorder, the crane plant, the reference and one controller as separate processes
+on a reserved ROS domain (localhost discovery), runs the manoeuvre for --duration simulated
+seconds and writes the run folder: bag/ (rosbag2, MCAP), report.json, report.md, plots,
+logs/, params/ (the exact parameters every node ran with), plant_summary.json.
+
+Exit codes: 0 done, 1 a node failed or the run was interrupted, 2 bad arguments.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from crane_common import add_common_args, prepare_out, run_crane
+from orchestration import ScenarioError
+
+FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split('\n\n', 1)[1])
+    ap.add_argument('--controller', choices=FAMILIES, default='smc1_sd',
+                    help='controller family (default smc1_sd: 1st-order SMC with '
+                         'state-dependent gain, the paper\'s recommendation)')
+    ap.add_argument('--controller-params', default='',
+                    help='controller parameter file (default: the packaged one of the family)')
+    ap.add_argument('--no-report', action='store_true', help='record only, skip report/plots')
+    add_common_args(ap)
+    args = ap.parse_args(argv)
+    try:
+        out = prepare_out(args.out, f'crane-{args.controller}')
+        run_crane(args, out, [{'family': args.controller, 'id': args.controller,
+                               'params_file': args.controller_params}])
+        if not args.no_report:
+            from hydro_identification.run_report import write_run_report
+            rep = write_run_report(out, {
+                'title': f'forestry crane, {args.controller}', 'controller': args.controller,
+                'mode': args.mode, 'duration_s': args.duration, 'preset': args.preset,
+                'seed': args.seed, 'load': args.load or 'none', 'rate_hz': args.rate})
+            m = rep['metrics']
+            print(f"scenario: RMSE {1e3 * m['rmse_rad']:.2f} mrad, max {1e3 * m['max_error_rad']:.2f}"
+                  f" mrad, chattering {m['chattering_index_per_s']:.2f} 1/s")
+    except ScenarioError as exc:
+        print(f'scenario failed: {exc}', file=sys.stderr)
+        return 1
+    print(f'run folder: {out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
