@@ -91,8 +91,8 @@ class CraneParams:
     piston_area: float = 7.85e-3          # m^2, AA
     annulus_area: float = 5.39e-3         # m^2, AB
     dead_volume_a: float = 1.5e-3         # m^3, VA0
-    end_stop_stiffness: float = 5.0e8     # N/m
-    end_stop_damping: float = 2.0e6       # N s/m
+    end_stop_stiffness: float = 2.0e9     # N/m
+    end_stop_damping: float = 5.0e6       # N s/m
     bulk_modulus: float = 1.2e9           # Pa
     supply_pressure: float = 20.0e6       # Pa
     tank_pressure: float = 0.0            # Pa

@@ -41,8 +41,8 @@ cylinder:
   piston_area: 7.85e-3  # m^2, AA, bore 100 mm [A]
   annulus_area: 5.39e-3 # m^2, AB, rod 56 mm [A]
   dead_volume_a: 1.5e-3 # m^3, VA0, dead volume + hoses of chamber A [A]
-  end_stop_stiffness: 5.0e8  # N/m, stiff contact at both stroke ends [A]
-  end_stop_damping: 2.0e6    # N s/m [A]
+  end_stop_stiffness: 2.0e9  # N/m, stiff contact at both stroke ends [A]
+  end_stop_damping: 5.0e6    # N s/m, about half of critical for the boom inertia [A]
 
 hydraulics:
   bulk_modulus: 1.2e9        # Pa, effective, oil + hoses [A]
