@@ -8,7 +8,7 @@ cd "$here"
 PY="${PYTHON:-python3.11}"
 command -v "$PY" >/dev/null 2>&1 || PY=python3
 venv="$here/.venv"
-pkgs=(ros_ws/src/hydro_msgs_py ros_ws/src/hydro_plants ros_ws/src/hydro_controllers ros_ws/src/hydro_identification)
+pkgs=(ros_ws/src/hydro_msgs_py ros_ws/src/hydro_plants ros_ws/src/hydro_controllers ros_ws/src/hydro_identification ros_ws/src/hydro_scenarios)
 
 stamp_of() {
   cat requirements.lock "${pkgs[@]/%//setup.py}" "${pkgs[@]/%//package.xml}" | sha256sum | cut -d' ' -f1
@@ -28,6 +28,6 @@ echo "setup: installing hydro packages (editable)"
 for p in "${pkgs[@]}"; do
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$p"
 done
-"$venv/bin/python" -c "import rclpy, hydro_msgs_py, hydro_plants, hydro_controllers, hydro_identification" 
+"$venv/bin/python" -c "import rclpy, hydro_msgs_py, hydro_plants, hydro_controllers, hydro_identification, hydro_scenarios" 
 echo "$want" > "$venv/.hydro-setup"
 echo "setup: done ($venv)"

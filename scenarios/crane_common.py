@@ -13,7 +13,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from orchestration import NodeSet, ScenarioError, install_signal_handlers, last_progress
+from hydro_scenarios.orchestration import NodeSet, ScenarioError, install_signal_handlers, last_progress
 
 MACHINE = 'forestry_crane'
 NAMESPACE = '/crane'

@@ -16,7 +16,7 @@ import sys
 
 from crane_common import add_common_args, prepare_out, run_crane
 from crane_tracking import FAMILIES
-from orchestration import ScenarioError
+from hydro_scenarios.orchestration import ScenarioError
 
 
 def main(argv=None) -> int:

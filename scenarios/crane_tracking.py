@@ -14,7 +14,7 @@ import argparse
 import sys
 
 from crane_common import add_common_args, prepare_out, run_crane
-from orchestration import ScenarioError
+from hydro_scenarios.orchestration import ScenarioError
 
 FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
 

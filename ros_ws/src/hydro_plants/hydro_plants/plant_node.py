@@ -100,6 +100,7 @@ class PlantNode(Node):
         self.k = 0
         self.finished = False
         self.failure = ''
+        self.wall_s = 0.0
         self.rt = {'deadline_misses': 0, 'max_lateness_s': 0.0, 'command_age_s': []}
         # reusable messages (publish serialises at once, so mutating them is safe)
         self._js = JointState(name=list(mi.joints))
@@ -274,6 +275,7 @@ class PlantNode(Node):
         return {
             'machine': self.machine, 'mode': self.mode, 'control_rate_hz': self.rate,
             'periods': self.k, 'simulated_s': self.k * self.period_ns / 1e9,
+            'wall_s': self.wall_s,
             'finished': self.finished, 'failure': self.failure,
             'published': dict(self.counts),
             'supervisor': {'rejected_nonfinite': r.rejected_nonfinite, 'clamped': r.clamped,
@@ -312,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
             log.info('graph connected; time starts')
             t0 = time.perf_counter()
             (node.run_lockstep if node.mode == 'lockstep' else node.run_realtime)()
-            wall = time.perf_counter() - t0
+            wall = node.wall_s = time.perf_counter() - t0
             if node.failure:
                 log.error(node.failure)
                 code = EXIT_FAILED

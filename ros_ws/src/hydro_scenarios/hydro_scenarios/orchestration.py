@@ -99,6 +99,10 @@ class NodeSet:
             cmd += ['-r', f'__ns:={namespace}']
         if node_name:
             cmd += ['-r', f'__node:={node_name}']
+        return self.start_cmd(name, cmd, ends_run=ends_run)
+
+    def start_cmd(self, name: str, cmd: list[str], ends_run: bool = False) -> Child:
+        """Start any command as a child of this set (its output in ``logs/<name>.log``)."""
         log = self.run_dir / 'logs' / f'{name}.log'
         fh = open(log, 'w')
         proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=self.env,

@@ -1,0 +1,1 @@
+"""hydro_scenarios: starting and supervising hydro node sets as OS processes (no launch files)."""

@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hydro_scenarios</name>
+  <version>0.1.0</version>
+  <description>Process orchestration of hydro node sets for scenario scripts, tests and benchmarks.</description>
+  <maintainer email="hydro@example.org">hydro developers</maintainer>
+  <license>Apache-2.0</license>
+
+
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
