@@ -87,20 +87,24 @@ def compute_metrics(d: RunData) -> dict[str, Any]:
     ok = ~np.isnan(d.reference)
     e = d.position[ok] - d.reference[ok]
     t = d.t[ok]
-    rng = float(np.ptp(d.reference[ok])) if ok.any() else 0.0
+    band = metrics.settling_band(d.reference[ok]) if ok.any() else 0.0
     u_ok = ~np.isnan(d.command)
+    span = float(d.t[-1] - d.t[0]) if len(d.t) > 1 else 1.0
     out: dict[str, Any] = {
         'samples': int(len(d.t)),
         'rmse_rad': metrics.rmse(e),
         'max_error_rad': metrics.max_abs_error(e),
-        'settling_time_s': metrics.settling_time(t, e, rng),
-        'chattering_index_per_s': metrics.chattering_index(d.t[u_ok], d.command[u_ok]),
+        'settling_band_rad': band,
+        'settling_time_s': metrics.settling_time(t, e, band) if band > 0 else 0.0,
+        'chattering_index_per_s': metrics.chattering_index(d.command[u_ok], duration=span),
         'command_missing': int((~u_ok).sum()),
     }
     pa = d.pressures.get('chamber_a')
     if pa is not None:
         okp = ~np.isnan(pa)
-        out['pressure_oscillation_pa'] = metrics.pressure_oscillation(d.t[okp], pa[okp])
+        # 2-50 Hz: the hydraulic mode (~6 Hz) and chattering, not the transducer's white noise
+        out['pressure_oscillation_pa'] = metrics.pressure_oscillation(d.t[okp], pa[okp],
+                                                                      f_low=2.0, f_high=50.0)
     return out
 
 
@@ -200,7 +204,8 @@ def render_markdown(r: dict[str, Any]) -> str:
     lines += ['', '## Tracking', '', '| metric | value |', '|---|---|',
               f"| RMSE | {1e3 * m['rmse_rad']:.3f} mrad |",
               f"| max error | {1e3 * m['max_error_rad']:.3f} mrad |",
-              f"| settling time | {m['settling_time_s']:.3f} s |",
+              f"| settling time (2 % band, {1e3 * m['settling_band_rad']:.1f} mrad) | "
+              f"{m['settling_time_s']:.3f} s |",
               f"| chattering index (command total variation) | {m['chattering_index_per_s']:.3f} 1/s |"]
     if 'pressure_oscillation_pa' in m:
         lines.append(f"| chamber A pressure oscillation | {m['pressure_oscillation_pa'] / 1e5:.3f} bar |")
