@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from crane_common import add_common_args, prepare_out, run_crane
+from hydro_scenarios.crane import add_common_args, prepare_out, run_crane
 from crane_tracking import FAMILIES
 from hydro_scenarios.orchestration import ScenarioError
 

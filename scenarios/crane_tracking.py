@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from crane_common import add_common_args, prepare_out, run_crane
+from hydro_scenarios.crane import add_common_args, prepare_out, run_crane
 from hydro_scenarios.orchestration import ScenarioError
 
 FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')

@@ -67,6 +67,7 @@ class Child:
     log: Path
     expected_exit: bool = False   # True for the node whose exit ends the run (the plant)
     returncode: int | None = None
+    may_exit: bool = False        # its exit does not fail the run (e.g. killed on purpose)
 
 
 @dataclass
@@ -112,6 +113,9 @@ class NodeSet:
         self.children.append(child)
         return child
 
+    def child(self, name: str) -> Child:
+        return next(c for c in self.children if c.name == name)
+
     def poll(self) -> list[Child]:
         """Children that have exited since the last poll."""
         done = []
@@ -132,6 +136,8 @@ class NodeSet:
                         raise ScenarioError(f'{c.name} failed (exit {c.returncode}); '
                                             f'see {c.log}:\n{tail(c.log)}')
                     return
+                if c.may_exit:
+                    continue
                 raise ScenarioError(f'{c.name} exited unexpectedly (exit {c.returncode}); '
                                     f'see {c.log}:\n{tail(c.log)}')
             if time.monotonic() > deadline:

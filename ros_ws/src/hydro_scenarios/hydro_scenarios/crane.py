@@ -1,7 +1,7 @@
 """The forestry crane node set of one closed-loop run, shared by the crane scenarios.
 
 Starts recorder, plant, reference and controller(s) as separate processes (see
-:mod:`orchestration`), waits for the plant to finish, stops the rest, then writes the run
+:mod:`hydro_scenarios.orchestration`), waits for the plant to finish, stops the rest, then writes the run
 report (``report.json``, ``report.md``, plots) from the recording.
 """
 from __future__ import annotations
@@ -13,7 +13,8 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from hydro_scenarios.orchestration import NodeSet, ScenarioError, install_signal_handlers, last_progress
+from hydro_scenarios.orchestration import (NodeSet, ScenarioError, install_signal_handlers,
+                                           last_progress)
 
 MACHINE = 'forestry_crane'
 NAMESPACE = '/crane'
@@ -66,10 +67,12 @@ def controller_params(args, family: str, controller_id: str, params_file: str = 
 
 
 def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
-              quiet: bool = False) -> dict:
+              quiet: bool = False, on_progress=None) -> dict:
     """Run one crane node set. ``controllers``: list of dicts with keys family, id and
     optionally params_file, activate_at, warmup, start_delay_s (wall seconds after the run
-    starts; for swap-in controllers). Returns the plant summary."""
+    starts; for swap-in controllers). ``on_progress(nodes, t)`` is called with the simulated
+    time the plant last reported (fault injection in tests, custom monitoring). Returns the
+    plant summary."""
     nodes = NodeSet(out, domain_id=args.domain_id)
     install_signal_handlers(nodes)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
@@ -120,6 +123,8 @@ def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
                                                   c.get('warmup', 50)),
                                 namespace=NAMESPACE, node_name=f"controller_{c['id']}")
             t = last_progress(plant_log)
+            if on_progress is not None and t is not None:
+                on_progress(nodes, t)
             if t is not None and t > state['last'] and not quiet:
                 state['last'] = t
                 print(f'\rscenario: simulated {t:5.1f} / {args.duration:g} s', end='',
