@@ -1,0 +1,664 @@
+"""The recorder node: records topics, as serialized CDR, into a rosbag2 directory with MCAP storage.
+
+It writes what ``ros2 bag record -s mcap`` writes on ROS 2 Jazzy: a directory holding
+``metadata.yaml`` (rosbag2 version 9, per topic the offered QoS profiles and the
+``RIHS01_`` type description hash, as the publishers announce them on the graph) and one MCAP
+file (profile ``ros2``, one schema per type in ``ros2msg`` encoding, one channel per topic in
+``cdr`` encoding, with ``offered_qos_profiles`` and ``topic_type_hash`` channel metadata, and a
+``rosbag2`` metadata record).
+
+Messages are taken from raw subscriptions (``raw=True``) and appended to the file as they came
+off the wire: nothing is decoded or re-encoded on the hot path. The log time of a message is
+its DDS reception time (wall clock ns, as rosbag2 logs it) or, with ``use_sim_time:=true``,
+the node clock at receipt; the header stamps stay inside the messages.
+
+Crash safety: the MCAP chunk in progress is finished and flushed to the operating system every
+``flush_period`` seconds, and ``metadata.yaml`` is rewritten atomically (temporary file +
+rename) at start, whenever a topic is added, and at every flush. A recorder killed with
+SIGKILL therefore leaves an MCAP file without footer that is readable up to its last flush
+(:func:`hydro_identification.bag.open_recording` reads it and says it is truncated). On
+SIGINT/SIGTERM the recorder drains what is queued, writes the summary, footer and final
+metadata, and exits 0.
+
+Run it as its own process::
+
+    python -m hydro_identification.recorder_node --ros-args -p output:=run/bag \\
+        -p topics:="['/clock','/crane/joint_states']"
+    python -m hydro_identification.recorder_node --ros-args -p output:=run/bag \\
+        -p machine:=forestry_crane
+
+Parameters: ``output`` (directory, must not exist or be empty; default
+``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list of topic names), ``machine`` (a machine id
+of :mod:`hydro_msgs_py.interfaces`: record all its topics), ``all`` (record every topic that
+appears), ``flush_period`` (s, default 0.5), ``poll_period`` (s, default 0.2),
+``compression`` (``none``, ``zstd`` or ``lz4`` MCAP chunk compression; default ``none`` as
+rosbag2's default preset).
+
+The file-writing part (:class:`Rosbag2McapWriter`) knows nothing of ROS and can be used alone.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import re
+import signal
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import yaml
+from mcap.writer import CompressionType, Writer as McapFileWriter
+
+ROS_DISTRO = 'jazzy'
+ROSBAG2_VERSION = 9
+_INFINITE_NS = 9223372036854775807
+_COMPRESSION = {'none': CompressionType.NONE, '': CompressionType.NONE,
+                'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4}
+
+# --------------------------------------------------------------------------------------------
+# ROS-free part: message definitions, QoS dictionaries, the rosbag2/MCAP writer
+# --------------------------------------------------------------------------------------------
+
+_typestore = None
+
+
+def _jazzy_typestore() -> Any:
+    global _typestore
+    if _typestore is None:
+        from rosbags.typesys import Stores, get_typestore
+        _typestore = get_typestore(Stores.ROS2_JAZZY)
+    return _typestore
+
+
+def _register_from_share(store: Any, msgtype: str) -> bool:
+    """Register ``msgtype`` (and, recursively, what it uses) from ``share/<pkg>/msg/<T>.msg``."""
+    from rosbags.typesys import get_types_from_msg
+    pkg, _, name = msgtype.split('/')
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        share = Path(get_package_share_directory(pkg))
+    except Exception:  # noqa: BLE001 - not installed in an ament prefix
+        share = Path(sys.prefix) / 'share' / pkg
+    path = share / 'msg' / f'{name}.msg'
+    if not path.is_file():
+        return False
+    store.register(get_types_from_msg(path.read_text(), msgtype))
+    return True
+
+
+def message_definition(msgtype: str) -> tuple[str, str, str]:
+    """The ``ros2msg`` definition text of ``msgtype`` as rosbag2 embeds it in MCAP schemas.
+
+    Returns ``(text, encoding, rihs01)``: the type's ``.msg`` text followed by the definitions
+    of every type it uses (``====...`` / ``MSG: pkg/msg/Type`` sections), ``'ros2msg'``, and
+    the type hash computed from that definition. Types unknown to the Jazzy type store are
+    read from the ``.msg`` files of the installed packages. When no definition can be found,
+    ``('', '', '')`` is returned and the topic is recorded without schema.
+    """
+    store = _jazzy_typestore()
+    for _ in range(64):  # each round registers one missing type
+        try:
+            text, _ = store.generate_msgdef(msgtype, ros_version=2)
+            return text, 'ros2msg', store.hash_rihs01(msgtype)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises KeyError/TypesysError
+            missing = msgtype if msgtype not in store.fielddefs else None
+            if missing is None:
+                found = re.findall(r'[A-Za-z0-9_]+/msg/[A-Za-z0-9_]+', str(exc))
+                missing = next((m for m in found if m not in store.fielddefs), None)
+            if missing is None:
+                break
+            try:
+                if not _register_from_share(store, missing):
+                    break
+            except Exception:  # noqa: BLE001 - unparsable .msg file
+                break
+    return '', '', ''
+
+
+def qos_to_dict(qos: Any) -> dict[str, Any]:
+    """One offered QoS profile (an rclpy ``QoSProfile``) as rosbag2 v9 writes it in YAML."""
+    def duration(d: Any) -> dict[str, int]:
+        ns = int(d.nanoseconds)
+        if ns >= _INFINITE_NS or ns < 0:
+            ns = _INFINITE_NS
+        sec, nsec = divmod(ns, 1_000_000_000)
+        return {'sec': sec, 'nsec': nsec}
+
+    return {
+        'history': qos.history.name.lower(),
+        'depth': int(qos.depth),
+        'reliability': qos.reliability.name.lower(),
+        'durability': qos.durability.name.lower(),
+        'deadline': duration(qos.deadline),
+        'lifespan': duration(qos.lifespan),
+        'liveliness': qos.liveliness.name.lower(),
+        'liveliness_lease_duration': duration(qos.liveliness_lease_duration),
+        'avoid_ros_namespace_conventions': bool(qos.avoid_ros_namespace_conventions),
+    }
+
+
+def prepare_output(path: Path) -> None:
+    """Check that ``path`` does not exist or is an empty directory, and create it.
+
+    Raises :class:`~hydro_identification.errors.OutputExistsError` otherwise: an existing
+    recording (or anything else) is never overwritten.
+    """
+    from .errors import OutputExistsError
+    if path.exists():
+        if not path.is_dir():
+            raise OutputExistsError(f'output {str(path)!r} exists and is not a directory; '
+                                    'choose a new output path')
+        if any(path.iterdir()):
+            raise OutputExistsError(f'output directory {str(path)!r} exists and is not empty; '
+                                    'choose a new output path (nothing was overwritten)')
+    path.mkdir(parents=True, exist_ok=True)
+
+
+class Rosbag2McapWriter:
+    """Writes a rosbag2 (version 9) directory with one MCAP file, as rosbag2's MCAP plugin does.
+
+    ``directory`` must not exist or be empty (see :func:`prepare_output`). Call
+    :meth:`add_topic` for each topic, :meth:`write` for each serialized message (the hot path:
+    a few microseconds), :meth:`flush` periodically (finishes the chunk, flushes the file and
+    rewrites ``metadata.yaml``), and :meth:`close` at the end.
+    """
+
+    def __init__(self, directory: Path | str, *, compression: str = 'none',
+                 chunk_size: int = 4 * 1024 * 1024) -> None:
+        if compression not in _COMPRESSION:
+            raise ValueError(f'unknown compression {compression!r}; use none, zstd or lz4')
+        self.directory = Path(directory)
+        prepare_output(self.directory)
+        self.file_name = f'{self.directory.name}_0.mcap'
+        self.mcap_path = self.directory / self.file_name
+        self.metadata_path = self.directory / 'metadata.yaml'
+        self._stream = open(self.mcap_path, 'xb')  # noqa: SIM115 - closed in close()
+        self._mcap = McapFileWriter(self._stream, chunk_size=chunk_size,
+                                    compression=_COMPRESSION[compression])
+        self._mcap.start(profile='ros2', library=f'hydro-recorder (mcap-python), rosbag2 '
+                                                 f'v{ROSBAG2_VERSION} layout')
+        self._stream.flush()  # the header is on disk even if the process dies right away
+        self._schemas: dict[str, int] = {}
+        self._topics: list[dict[str, Any]] = []   # index = channel id - 1
+        self._by_name: dict[str, int] = {}
+        self.counts: list[int] = [0]              # index = channel id (0 unused)
+        self.first_ns = 0                         # log time of the first message (0: none yet)
+        self.last_ns = 0
+        self.closed = False
+        self.add_message = self._mcap.add_message  # (channel_id, log_time, data, publish_time, seq)
+        self.write_metadata()
+
+    # -- topics ------------------------------------------------------------------------------
+    def add_topic(self, name: str, msgtype: str, *, offered_qos_profiles: Sequence[dict],
+                  type_description_hash: str = '', definition: str | None = None,
+                  definition_encoding: str = 'ros2msg', serialization_format: str = 'cdr'
+                  ) -> int:
+        """Register a topic; returns its channel id for :meth:`write`.
+
+        ``definition`` is the schema text (default: :func:`message_definition`);
+        ``type_description_hash`` the ``RIHS01_`` hash announced by the publishers (default:
+        computed from the definition).
+        """
+        if name in self._by_name:
+            raise ValueError(f'topic {name} is already registered')
+        if definition is None:
+            definition, definition_encoding, computed = message_definition(msgtype)
+            type_description_hash = type_description_hash or computed
+        schema_id = self._schemas.get(msgtype)
+        if schema_id is None:
+            schema_id = self._mcap.register_schema(msgtype, definition_encoding,
+                                                   definition.encode())
+            self._schemas[msgtype] = schema_id
+        qos_list = [dict(q) for q in offered_qos_profiles]
+        qos_text = yaml.safe_dump(qos_list, sort_keys=False, default_flow_style=False).strip() \
+            if qos_list else ''
+        channel_id = self._mcap.register_channel(
+            name, serialization_format, schema_id,
+            {'offered_qos_profiles': qos_text, 'topic_type_hash': type_description_hash})
+        self._topics.append({'name': name, 'type': msgtype,
+                             'serialization_format': serialization_format,
+                             'offered_qos_profiles': qos_list,
+                             'type_description_hash': type_description_hash})
+        self._by_name[name] = channel_id
+        self.counts.append(0)
+        assert channel_id == len(self._topics)
+        self.write_metadata()
+        return channel_id
+
+    @property
+    def topics(self) -> list[str]:
+        """Names of the registered topics, in channel order."""
+        return [t['name'] for t in self._topics]
+
+    def channel_id(self, name: str) -> int:
+        """The channel id of a registered topic."""
+        return self._by_name[name]
+
+    # -- messages ----------------------------------------------------------------------------
+    def write(self, channel_id: int, log_time_ns: int, data: bytes,
+              publish_time_ns: int = 0, sequence: int = 0) -> None:
+        """Append one serialized message (CDR bytes as received) to the current chunk."""
+        self._mcap.add_message(channel_id, log_time_ns, data, publish_time_ns or log_time_ns,
+                               sequence)
+        self.counts[channel_id] += 1
+        if not self.first_ns:
+            self.first_ns = log_time_ns
+        if log_time_ns > self.last_ns:
+            self.last_ns = log_time_ns
+
+    def flush(self) -> None:
+        """Finish the chunk in progress, hand it to the OS and rewrite ``metadata.yaml``.
+
+        After this, a process kill loses nothing written so far.
+        """
+        if self.closed:
+            return
+        self._mcap.flush()
+        self.write_metadata()
+
+    # -- metadata ----------------------------------------------------------------------------
+    @property
+    def message_count(self) -> int:
+        """Messages written so far."""
+        return sum(self.counts)
+
+    def bag_information(self) -> dict[str, Any]:
+        """The ``rosbag2_bagfile_information`` mapping as Jazzy's rosbag2 writes it."""
+        total = self.message_count
+        start = self.first_ns if total else 0
+        duration = max(0, self.last_ns - self.first_ns) if total else 0
+        return {
+            'version': ROSBAG2_VERSION,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': total,
+            'topics_with_message_count': [
+                {'topic_metadata': dict(t), 'message_count': self.counts[i + 1]}
+                for i, t in enumerate(self._topics)],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [self.file_name],
+            'files': [{'path': self.file_name,
+                       'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration},
+                       'message_count': total}],
+            'custom_data': None,
+            'ros_distro': ROS_DISTRO,
+        }
+
+    def write_metadata(self) -> None:
+        """Rewrite ``metadata.yaml`` atomically (temporary file, then rename)."""
+        text = yaml.safe_dump({'rosbag2_bagfile_information': self.bag_information()},
+                              sort_keys=False, default_flow_style=False)
+        tmp = self.metadata_path.with_name('.metadata.yaml.tmp')
+        with open(tmp, 'w', encoding='utf-8') as f:
+            f.write(text)
+        os.replace(tmp, self.metadata_path)
+
+    def close(self) -> None:
+        """Write the rosbag2 metadata record, the summary and footer; final ``metadata.yaml``."""
+        if self.closed:
+            return
+        info = self.bag_information()
+        self._mcap.add_metadata('rosbag2', {
+            'serialized_metadata': yaml.safe_dump(info, sort_keys=False),
+            'ROS_DISTRO': ROS_DISTRO})
+        self._mcap.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+        self.closed = True
+        self.write_metadata()
+
+    def summary(self) -> dict[str, Any]:
+        """Per-topic counts and totals (what ``recorder_summary.json`` holds)."""
+        return {
+            'output': str(self.directory),
+            'mcap': self.file_name,
+            'message_count': self.message_count,
+            'duration_s': (self.last_ns - self.first_ns) / 1e9 if self.message_count else 0.0,
+            'topics': {t['name']: {'type': t['type'], 'count': self.counts[i + 1]}
+                       for i, t in enumerate(self._topics)},
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# ROS part: the node
+# --------------------------------------------------------------------------------------------
+
+def _message_class(msgtype: str) -> Any:
+    """The Python message class of ``pkg/msg/Type`` (needed for the type support)."""
+    parts = msgtype.split('/')
+    if len(parts) != 3:
+        raise ValueError(f'invalid message type name {msgtype!r}')
+    pkg, kind, name = parts
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+def subscription_qos(offered: Sequence[Any]) -> Any:
+    """A subscription QoS compatible with every offered profile, losing nothing it can keep.
+
+    RELIABLE + KEEP_ALL when all publishers are reliable, else BEST_EFFORT + KEEP_LAST(1000);
+    TRANSIENT_LOCAL when all publishers are transient-local (late joining gets the history),
+    else VOLATILE.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE
+                                     for q in offered)
+    transient = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                                      for q in offered)
+    durability = DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE
+    if reliable:
+        return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=durability)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.BEST_EFFORT, durability=durability)
+
+
+def _string_list(value: Any) -> list[str]:
+    """A topic list parameter given as a string array, a YAML list string or comma list."""
+    if value is None or isinstance(value, (bytes, bytearray)):
+        return []
+    if isinstance(value, str):
+        text = value.strip()
+        if not text:
+            return []
+        if text.startswith('['):
+            loaded = yaml.safe_load(text)
+            return [str(x) for x in loaded or []]
+        return [t.strip() for t in text.split(',') if t.strip()]
+    return [str(x) for x in value]
+
+
+class RecorderNode:
+    """The ``hydro_recorder`` node: raw subscriptions that feed a :class:`Rosbag2McapWriter`.
+
+    It owns an rclpy node; :meth:`run` spins it until :meth:`stop` is called (signal handler),
+    polling the graph for requested topics every ``poll_period`` and flushing every
+    ``flush_period`` seconds of wall time.
+    """
+
+    def __init__(self, context: Any = None) -> None:
+        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        self.node = Node('hydro_recorder', context=context, start_parameter_services=False)
+        dyn = ParameterDescriptor(dynamic_typing=True)
+        p = self.node.declare_parameter
+        output = p('output', '').value
+        self._topic_param = _string_list(p('topics', [], dyn).value)
+        machine = p('machine', '').value
+        self._record_all = bool(p('all', False).value)
+        self.flush_period = float(p('flush_period', 0.5).value)
+        self.poll_period = float(p('poll_period', 0.2).value)
+        compression = str(p('compression', 'none').value).lower()
+        self.use_sim_time = bool(self.node.get_parameter('use_sim_time').value)
+        self.log = self.node.get_logger()
+
+        requested = list(self._topic_param)
+        if machine:
+            from hydro_msgs_py.interfaces import machine_interface
+            try:
+                requested += machine_interface(machine).all_topics()
+            except KeyError as exc:
+                raise ValueError(str(exc.args[0])) from None
+        if not requested and not self._record_all:
+            raise ValueError('nothing to record: set -p topics:="[\'/a\',\'/b\']", '
+                             '-p machine:=<machine id> or -p all:=true')
+        if compression not in _COMPRESSION:
+            raise ValueError(f'unknown compression {compression!r}; use none, zstd or lz4')
+        self.requested = list(dict.fromkeys(self.node.resolve_topic_name(t) for t in requested))
+        if not output:
+            output = datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+        self.writer = Rosbag2McapWriter(Path(output), compression=compression)
+        self.subscriptions: dict[str, Any] = {}
+        self._raw_callbacks: dict[int, Callable[[bytes, dict], None]] = {}
+        self._sub_version = 0
+        self._warned: set[str] = set()
+        self._stop = False
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.log.info(f'recording to {self.writer.directory.resolve()} '
+                      f'({self.writer.mcap_path.name}); topics: '
+                      f'{", ".join(self.requested) if self.requested else "all"}')
+
+    # -- graph -------------------------------------------------------------------------------
+    def _candidates(self) -> list[str]:
+        if self._record_all:
+            names = [n for n, _ in self.node.get_topic_names_and_types()]
+            return [n for n in dict.fromkeys(self.requested + names)
+                    if n not in self.subscriptions]
+        return [t for t in self.requested if t not in self.subscriptions]
+
+    def poll_graph(self) -> None:
+        """Subscribe to every requested topic that has publishers now."""
+        for topic in self._candidates():
+            infos = self.node.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            types = list(dict.fromkeys(i.topic_type for i in infos))
+            msgtype = types[0]
+            if len(types) > 1 and topic not in self._warned:
+                self._warned.add(topic)
+                self.log.warning(f'{topic} is published with several types {types}; '
+                                 f'recording {msgtype}')
+            infos = [i for i in infos if i.topic_type == msgtype]
+            try:
+                cls = _message_class(msgtype)
+            except (ImportError, AttributeError, ValueError):
+                if topic not in self._warned:
+                    self._warned.add(topic)
+                    self.log.error(f'cannot record {topic}: message type {msgtype} is not '
+                                   'installed in this Python environment')
+                continue
+            offered = [i.qos_profile for i in infos]
+            dds_hash = str(infos[0].topic_type_hash)
+            text, encoding, computed = message_definition(msgtype)
+            type_hash = dds_hash if dds_hash.startswith('RIHS') else computed
+            if computed and dds_hash.startswith('RIHS') and computed != dds_hash:
+                self.log.warning(f'{topic}: type hash on the graph {dds_hash} differs from '
+                                 f'the Jazzy definition {computed}; recording the graph hash')
+            cid = self.writer.add_topic(topic, msgtype,
+                                        offered_qos_profiles=[qos_to_dict(q) for q in offered],
+                                        type_description_hash=type_hash,
+                                        definition=text, definition_encoding=encoding)
+            qos = subscription_qos(offered)
+            callback = self._callback(cid)
+            sub = self.node.create_subscription(cls, topic, callback, qos, raw=True)
+            self._raw_callbacks[id(sub)] = callback
+            self.subscriptions[topic] = sub
+            self._sub_version += 1
+            self.log.info(f'subscribed {topic} [{msgtype}] '
+                          f'{qos.reliability.name.lower()}/{qos.durability.name.lower()}')
+
+    def _callback(self, cid: int) -> Callable[[bytes, dict], None]:
+        add = self.writer.add_message
+        counts = self.writer.counts
+        writer = self.writer
+        if self.use_sim_time:
+            clock = self.node.get_clock()
+
+            def on_message_sim(data: bytes, info: dict) -> None:
+                t = clock.now().nanoseconds
+                add(cid, t, data, info['source_timestamp'],
+                    info['publication_sequence_number'] & 0xFFFFFFFF)
+                counts[cid] += 1
+                if not writer.first_ns:
+                    writer.first_ns = t
+                if t > writer.last_ns:
+                    writer.last_ns = t
+            return on_message_sim
+
+        def on_message(data: bytes, info: dict) -> None:
+            t = info['received_timestamp'] or time.time_ns()
+            add(cid, t, data, info['source_timestamp'],
+                info['publication_sequence_number'] & 0xFFFFFFFF)
+            counts[cid] += 1
+            if not writer.first_ns:
+                writer.first_ns = t
+            if t > writer.last_ns:
+                writer.last_ns = t
+        return on_message
+
+    # -- loop --------------------------------------------------------------------------------
+    def _make_waiter(self) -> Callable[[float], int] | None:
+        """A lean replacement of ``executor.spin_once`` for raw subscriptions.
+
+        rclpy's Python executor builds a wait set, a timeout timer and a task per callback;
+        that costs about 80 us per message, most of a core at 9000 messages/s. This waits on
+        the node's subscriptions with one reusable rcl wait set and takes every queued message
+        of each ready subscription in one go (about 10 us per message). Returns ``None`` when
+        this rclpy lacks the wait-set API (the executor is used then).
+        """
+        try:
+            from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+            wait_set_type = _rclpy.WaitSet
+        except (ImportError, AttributeError):
+            return None
+        context = self.node.context
+        state: dict[str, Any] = {'subs': [], 'ws': None, 'table': {}, 'version': -1}
+
+        def rebuild() -> None:
+            subs = list(self.node.subscriptions)
+            table = {}
+            for sub in subs:
+                mine = self._raw_callbacks.get(id(sub))
+                table[sub.handle.pointer] = (sub, mine)
+            with context.handle:
+                state['ws'] = wait_set_type(len(subs), 0, 0, 0, 0, 0, context.handle)
+            state['subs'] = subs
+            state['table'] = table
+
+        def wait_and_take(timeout_sec: float) -> int:
+            if state['version'] != self._sub_version:
+                state['version'] = self._sub_version
+                rebuild()
+            subs, ws, table = state['subs'], state['ws'], state['table']
+            if not subs:
+                time.sleep(timeout_sec)
+                return 0
+            ws.clear_entities()
+            for sub in subs:
+                ws.add_subscription(sub.handle)
+            ws.wait(int(timeout_sec * 1e9))
+            taken = 0
+            for pointer in ws.get_ready_entities('subscription'):
+                sub, mine = table[pointer]
+                take = sub.handle.take_message
+                msg_type, raw = sub.msg_type, sub.raw
+                for _ in range(10000):
+                    got = take(msg_type, raw)
+                    if got is None:
+                        break
+                    taken += 1
+                    if mine is not None:
+                        mine(*got)
+                    else:  # e.g. the time source's /clock subscription
+                        sub.callback(got[0])
+            return taken
+        return wait_and_take
+
+    def stop(self, *_: Any) -> None:
+        """Ask :meth:`run` to finish (safe to call from a signal handler)."""
+        self._stop = True
+
+    def run(self) -> None:
+        """Spin until stopped; then drain queued messages and close the recording."""
+        monotonic = time.monotonic
+        waiter = self._make_waiter()
+        self._spin = waiter or (lambda t: self.executor.spin_once(timeout_sec=t))
+        spin_once = self._spin
+        next_poll = 0.0
+        next_flush = monotonic() + self.flush_period
+        try:
+            while not self._stop:
+                spin_once(0.05)
+                now = monotonic()
+                if now >= next_poll and (self._record_all
+                                         or len(self.subscriptions) < len(self.requested)):
+                    self.poll_graph()
+                    next_poll = now + self.poll_period
+                if now >= next_flush:
+                    self.writer.flush()
+                    next_flush = now + self.flush_period
+            self._drain()
+        finally:
+            self.close()
+
+    def _drain(self, quiet_s: float = 0.1, limit_s: float = 2.0) -> None:
+        """Take what is still queued: until ``quiet_s`` passes without a message."""
+        end = time.monotonic() + limit_s
+        last = self.writer.message_count
+        quiet_until = time.monotonic() + quiet_s
+        while time.monotonic() < min(end, quiet_until):
+            self._spin(0.01)
+            n = self.writer.message_count
+            if n != last:
+                last = n
+                quiet_until = time.monotonic() + quiet_s
+
+    def close(self) -> None:
+        """Close the recording, write ``recorder_summary.json`` and log the counts."""
+        if self.writer.closed:
+            return
+        self.writer.close()
+        summary = self.writer.summary()
+        missing = [t for t in self.requested if t not in self.subscriptions]
+        summary['missing_topics'] = missing
+        summary['clean_exit'] = True
+        summary['cpu_s'] = round(time.process_time(), 3)
+        (self.writer.directory / 'recorder_summary.json').write_text(
+            json.dumps(summary, indent=2) + '\n')
+        counts = ', '.join(f'{k}: {v["count"]}' for k, v in summary['topics'].items())
+        self.log.info(f'recorded {summary["message_count"]} messages to '
+                      f'{self.writer.directory} ({counts or "no topics"})')
+        if missing:
+            self.log.warning(f'never saw a publisher on: {", ".join(missing)}')
+
+    def destroy(self) -> None:
+        """Destroy the executor and node."""
+        self.executor.shutdown(timeout_sec=0.1)
+        self.node.destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run hydro_identification recorder`` / ``python -m ...``."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from .errors import OutputExistsError
+
+    rclpy.init(args=args if args is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    recorder = None
+    code = 0
+    try:
+        try:
+            recorder = RecorderNode()
+        except (ValueError, OutputExistsError, OSError) as exc:
+            print(f'recorder: error: {exc}', file=sys.stderr)
+            return 2
+        signal.signal(signal.SIGINT, recorder.stop)
+        signal.signal(signal.SIGTERM, recorder.stop)
+        recorder.run()
+    except Exception as exc:  # noqa: BLE001 - report one line, exit non-zero
+        print(f'recorder: error: {type(exc).__name__}: {exc}', file=sys.stderr)
+        code = 1
+    finally:
+        if recorder is not None:
+            try:
+                recorder.destroy()
+            except Exception:  # noqa: BLE001
+                pass
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
