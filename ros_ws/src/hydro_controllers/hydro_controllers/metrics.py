@@ -1,0 +1,204 @@
+"""Tracking and smoothness metrics of a closed-loop run (plain numpy).
+
+Definitions (used by the tests, the benchmark table and the reports):
+
+* RMSE and maximum absolute error of e = q - q_d;
+* settling time: the last time |e| is outside a band of ``fraction`` (2 %) of the reference
+  range (max q_d - min q_d), measured from ``t_from``; 0 if it never leaves the band after
+  ``t_from``, ``inf`` if it is still outside at the end of the run;
+* chattering index: total variation of the command per second, sum |u_k - u_k-1| / duration
+  (1/s). A smooth command moving once from 0 to 1 and back scores 2 / duration; a command
+  alternating by +-0.01 every millisecond scores 20;
+* pressure oscillation: RMS of the chamber pressure after removing everything below
+  ``f_low`` (2 Hz, well below the ~6 Hz hydraulic natural frequency, above the manoeuvre)
+  and optionally above ``f_high``: a zero-phase FFT band-pass of the signal minus the straight
+  line through its end points (so the FFT's periodic extension has no jump). On measured
+  data the transducer noise adds in quadrature; pass ``f_high`` to cut it.
+"""
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+
+
+def rmse(error: np.ndarray) -> float:
+    """Root-mean-square of ``error``.
+
+    Parameters
+    ----------
+    error:
+        Error samples.
+
+    Returns
+    -------
+    float
+    """
+    e = np.asarray(error, dtype=float)
+    return float(np.sqrt(np.mean(e * e)))
+
+
+def max_abs_error(error: np.ndarray) -> float:
+    """Largest |error|.
+
+    Parameters
+    ----------
+    error:
+        Error samples.
+
+    Returns
+    -------
+    float
+    """
+    return float(np.max(np.abs(np.asarray(error, dtype=float))))
+
+
+def settling_band(reference: np.ndarray, fraction: float = 0.02) -> float:
+    """Half-width of the settling band: ``fraction`` of the reference range.
+
+    Parameters
+    ----------
+    reference:
+        Reference samples.
+    fraction:
+        Fraction of max - min of the reference.
+
+    Returns
+    -------
+    float
+    """
+    r = np.asarray(reference, dtype=float)
+    return float(fraction * (np.max(r) - np.min(r)))
+
+
+def settling_time(t: np.ndarray, error: np.ndarray, band: float, t_from: float | None = None
+                  ) -> float:
+    """Time from ``t_from`` until |error| stays within ``band`` for the rest of the run.
+
+    Parameters
+    ----------
+    t:
+        s, sample times (increasing).
+    error:
+        Error samples.
+    band:
+        Half-width of the band (same unit as ``error``), > 0.
+    t_from:
+        s, start of the measurement (default t[0]).
+
+    Returns
+    -------
+    float
+        s; 0 if |error| <= band at every sample from ``t_from`` on; ``inf`` if the last
+        sample is outside the band.
+    """
+    t = np.asarray(t, dtype=float)
+    e = np.abs(np.asarray(error, dtype=float))
+    start = t[0] if t_from is None else float(t_from)
+    outside = np.nonzero((e > band) & (t >= start))[0]
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == len(t) - 1:
+        return math.inf
+    return float(t[last + 1] - start)
+
+
+def chattering_index(u: np.ndarray, duration: float | None = None, dt: float | None = None
+                     ) -> float:
+    """Total variation of the command per second, sum |u_k - u_k-1| / duration.
+
+    Parameters
+    ----------
+    u:
+        Command samples.
+    duration:
+        s, length of the record; or give ``dt`` (duration = len(u) dt).
+    dt:
+        s, sampling period.
+
+    Returns
+    -------
+    float
+        1/s.
+    """
+    u = np.asarray(u, dtype=float)
+    if duration is None:
+        if dt is None:
+            raise ValueError('chattering_index needs duration or dt')
+        duration = len(u) * dt
+    return float(np.sum(np.abs(np.diff(u))) / duration)
+
+
+def pressure_oscillation(t: np.ndarray, pressure: np.ndarray, f_low: float = 2.0,
+                         f_high: float | None = None) -> float:
+    """RMS of the pressure's content between ``f_low`` and ``f_high`` (see module doc).
+
+    Parameters
+    ----------
+    t:
+        s, uniformly spaced sample times.
+    pressure:
+        Pa.
+    f_low:
+        Hz, lower edge of the band.
+    f_high:
+        Hz, upper edge (None: up to Nyquist).
+
+    Returns
+    -------
+    float
+        Pa (RMS).
+    """
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(pressure, dtype=float)
+    n = len(p)
+    if n < 4:
+        return 0.0
+    dt = (t[-1] - t[0]) / (n - 1)
+    line = p[0] + (p[-1] - p[0]) * np.arange(n) / (n - 1)
+    spec = np.fft.rfft(p - line)
+    freq = np.fft.rfftfreq(n, dt)
+    keep = freq >= f_low
+    if f_high is not None:
+        keep &= freq <= f_high
+    band = np.fft.irfft(np.where(keep, spec, 0.0), n)
+    return float(np.sqrt(np.mean(band * band)))
+
+
+def tracking_metrics(run: Mapping[str, np.ndarray], settle_from: float | None = None,
+                     band_fraction: float = 0.02) -> dict[str, float]:
+    """All metrics of one closed-loop run (the dict of
+    :func:`hydro_controllers.closed_loop.run_closed_loop`).
+
+    Parameters
+    ----------
+    run:
+        Needs ``t``, ``q``, ``ref``, ``u``, ``pA``.
+    settle_from:
+        s, start of the settling-time measurement (default the run's start).
+    band_fraction:
+        Settling band as a fraction of the reference range.
+
+    Returns
+    -------
+    dict
+        ``rmse`` and ``max_error`` (rad), ``settling_time`` (s), ``chattering`` (1/s),
+        ``pressure_oscillation`` (Pa, chamber A, above 2 Hz).
+    """
+    t = np.asarray(run['t'])
+    e = np.asarray(run['q']) - np.asarray(run['ref'])
+    dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    return {
+        'rmse': rmse(e),
+        'max_error': max_abs_error(e),
+        'settling_time': settling_time(t, e, settling_band(run['ref'], band_fraction),
+                                       settle_from),
+        'chattering': chattering_index(run['u'], dt=dt),
+        'pressure_oscillation': pressure_oscillation(t, run['pA']),
+    }
+
+
+__all__ = ['rmse', 'max_abs_error', 'settling_band', 'settling_time', 'chattering_index',
+           'pressure_oscillation', 'tracking_metrics']

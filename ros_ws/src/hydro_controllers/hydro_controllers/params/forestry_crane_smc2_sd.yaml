@@ -1,0 +1,21 @@
+family: smc2_sd
+machine: forestry_crane
+nominal_model:
+  params_file: null
+  preset: null
+  friction_smoothing_speed: 0.02
+  quasi_steady_chamber_b: true
+estimator:
+  acceleration_noise: 0.3
+  bias_noise: 1.0
+gains:
+  l1: 12.0
+  l2: 12.0
+  l3: 12.0
+  alpha0: 1.0
+  alpha1: 20.0
+  beta0: 5.0
+  beta1: 0.0
+limits:
+  gu_min: 50.0
+  output_limit: 1.0
