@@ -127,7 +127,7 @@ def _read_summary(path: Path) -> Any:
             if f.read() != MCAP_MAGIC:
                 return None
             f.seek(0)
-            reader = SeekingReader(f)
+            reader = SeekingReader(f, validate_crcs=True)
             summary = reader.get_summary()
             if summary is None:
                 return None
@@ -170,11 +170,12 @@ def scan_mcap(path: Path | str) -> McapFileInfo:
     complete = False
     problem = None
     if size == 0:
-        problem = f'{path.name} is empty (0 bytes): the writer stopped before its first flush'
+        problem = (f'{path.name} is empty (0 bytes; its writer stopped before the first '
+                   'flush): truncated after 0 readable messages')
     else:
         with open(path, 'rb') as f:
             try:
-                for rec in StreamReader(f).records:
+                for rec in StreamReader(f, validate_crcs=True).records:
                     if isinstance(rec, Message):
                         counts[rec.channel_id] = counts.get(rec.channel_id, 0) + 1
                         t = rec.log_time
@@ -397,7 +398,7 @@ class Recording:
         try:
             with open(info.path, 'rb') as f:
                 if info.indexed:
-                    reader = SeekingReader(f)
+                    reader = SeekingReader(f, validate_crcs=True)
                     it = reader.iter_messages(topics=None if wanted is None else list(wanted),
                                               log_time_order=True)
                     for _, ch, m in it:
@@ -405,7 +406,7 @@ class Recording:
                         yield RawMessage(ch.topic, m.log_time, m.publish_time, m.data)
                 else:
                     channels: dict[int, Channel] = {}
-                    for rec in StreamReader(f).records:
+                    for rec in StreamReader(f, validate_crcs=True).records:
                         if isinstance(rec, Message):
                             ch = channels.get(rec.channel_id) or info.channels.get(rec.channel_id)
                             if ch is None:
