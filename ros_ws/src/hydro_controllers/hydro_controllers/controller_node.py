@@ -24,6 +24,7 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import FluidPressure, JointState
@@ -74,7 +75,9 @@ class ControllerNode(Node):
         self.attached = False
         self._cmd = JointState(name=list(mi.commands))
         self._cmd.header.frame_id = self.controller_id
-        self.timer = self.create_timer(0.02, self._attach_when_matched)
+        # a steady clock: with use_sim_time the ROS clock stands still until /clock flows
+        self.timer = self.create_timer(0.02, self._attach_when_matched,
+                                       clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
 
     # --- connection -------------------------------------------------------------------
     def _attach_when_matched(self) -> None:

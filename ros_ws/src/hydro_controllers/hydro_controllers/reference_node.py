@@ -21,6 +21,7 @@ import sys
 import rclpy
 import yaml
 from rclpy.executors import ExternalShutdownException
+from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -65,7 +66,9 @@ class ReferenceNode(Node):
         self.s0: int | None = None
         self.count = 0
         self.attached = False
-        self.timer = self.create_timer(0.02, self._attach_when_matched)
+        # a steady clock: with use_sim_time the ROS clock stands still until /clock flows
+        self.timer = self.create_timer(0.02, self._attach_when_matched,
+                                       clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
 
     def _attach_when_matched(self) -> None:
         if self.attached or self.pub.get_subscription_count() < self.min_subs:
