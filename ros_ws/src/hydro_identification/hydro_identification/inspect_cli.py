@@ -297,30 +297,32 @@ def cmd_topic_hz(args: argparse.Namespace) -> int:
         stamps: deque[float] = deque(maxlen=args.window)
         clock = time.monotonic
 
+        received = [0]
+
         def on_message(_: bytes) -> None:
             stamps.append(clock())
+            received[0] += 1
 
         live.node.create_subscription(cls, topic, on_message, _echo_qos(infos), raw=True)
         start = clock()
         next_print = start + 1.0
         last_count = -1
-        total_seen = 0
         while args.duration is None or clock() - start < args.duration:
             live.executor.spin_once(timeout_sec=0.05)
             if clock() >= next_print:
                 next_print += 1.0
                 stats = hz_statistics(list(stamps))
-                if stats and len(stamps) != last_count:
+                if stats and received[0] != last_count:
                     _print_hz(stats)
                 elif args.duration is None:
                     print('no new messages', flush=True)
-                last_count = len(stamps)
-            total_seen = max(total_seen, len(stamps))
+                last_count = received[0]
         stats = hz_statistics(list(stamps))
         if stats is None:
             raise CliError(f'fewer than 2 messages on {topic} within {args.duration:g} s: '
                            'no rate to report')
-        _print_hz(stats)
+        if received[0] != last_count:
+            _print_hz(stats)
     except KeyboardInterrupt:
         return 0
     finally:
