@@ -62,6 +62,22 @@ _COMPRESSION = {'none': CompressionType.NONE, '': CompressionType.NONE,
 # ROS-free part: message definitions, QoS dictionaries, the rosbag2/MCAP writer
 # --------------------------------------------------------------------------------------------
 
+class _Rosbag2Dumper(yaml.SafeDumper):
+    """YAML as rosbag2 (yaml-cpp) emits it: indented block sequences, ``~`` for null."""
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> Any:
+        return super().increase_indent(flow, False)
+
+
+_Rosbag2Dumper.add_representer(
+    type(None), lambda dumper, _: dumper.represent_scalar('tag:yaml.org,2002:null', '~'))
+
+
+def _dump_yaml(data: Any) -> str:
+    return yaml.dump(data, Dumper=_Rosbag2Dumper, sort_keys=False, default_flow_style=False,
+                     allow_unicode=True, width=1 << 20)
+
+
 _typestore = None
 
 
@@ -213,8 +229,7 @@ class Rosbag2McapWriter:
                                                    definition.encode())
             self._schemas[msgtype] = schema_id
         qos_list = [dict(q) for q in offered_qos_profiles]
-        qos_text = yaml.safe_dump(qos_list, sort_keys=False, default_flow_style=False).strip() \
-            if qos_list else ''
+        qos_text = _dump_yaml(qos_list).strip() if qos_list else ''
         channel_id = self._mcap.register_channel(
             name, serialization_format, schema_id,
             {'offered_qos_profiles': qos_text, 'topic_type_hash': type_description_hash})
@@ -268,7 +283,7 @@ class Rosbag2McapWriter:
     def bag_information(self) -> dict[str, Any]:
         """The ``rosbag2_bagfile_information`` mapping as Jazzy's rosbag2 writes it."""
         total = self.message_count
-        start = self.first_ns if total else 0
+        start = self.first_ns if total else _INFINITE_NS   # what rosbag2 writes when empty
         duration = max(0, self.last_ns - self.first_ns) if total else 0
         return {
             'version': ROSBAG2_VERSION,
@@ -292,8 +307,7 @@ class Rosbag2McapWriter:
 
     def write_metadata(self) -> None:
         """Rewrite ``metadata.yaml`` atomically (temporary file, then rename)."""
-        text = yaml.safe_dump({'rosbag2_bagfile_information': self.bag_information()},
-                              sort_keys=False, default_flow_style=False)
+        text = _dump_yaml({'rosbag2_bagfile_information': self.bag_information()})
         tmp = self.metadata_path.with_name('.metadata.yaml.tmp')
         with open(tmp, 'w', encoding='utf-8') as f:
             f.write(text)
@@ -305,7 +319,7 @@ class Rosbag2McapWriter:
             return
         info = self.bag_information()
         self._mcap.add_metadata('rosbag2', {
-            'serialized_metadata': yaml.safe_dump(info, sort_keys=False),
+            'serialized_metadata': _dump_yaml(info),
             'ROS_DISTRO': ROS_DISTRO})
         self._mcap.finish()
         self._stream.flush()
