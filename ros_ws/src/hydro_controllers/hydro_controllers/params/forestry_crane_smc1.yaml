@@ -1,17 +1,32 @@
+# First-order sliding-mode control (smc1) of the forestry crane boom, (A20)-(A24).
+# Seed 000: La Hera & Ortiz Morales, "Model-Based Development of Control Systems for Forestry
+# Cranes", J. Control Sci. Eng. 2015; equations of /work/shared/MODELS.md section A (A20-A24).
+# The paper tuned offline and prints no gains; MODELS.md A4 gives start values [A]
+# (lam = 6 1/s, k = 3 rad/s^3). Values marked [tuned] were tuned in simulation with
+# hydro_controllers.closed_loop on the default crane manoeuvre (0.4 rad lift/lower, 10 s), on
+# the nominal plant and the 'perturbed' preset (telescope 70 %, outer boom moved, 130 kg logs;
+# the controller keeps the nominal model), pressure noise seeds 0 and 1:
+#   smc1: k fixed above the uncertainty bound of (A24) (max |Delta s'| = 31 rad/s^3 measured on
+#   the perturbed run), lam and phi minimising J = mean(RMSE[mrad] + 0.1 chattering[1/s]).
+#   lam = 6 (start) tracks 3x worse; phi < 1 raises chattering (noise amplified by k/phi).
 family: smc1
 machine: forestry_crane
 nominal_model:
-  params_file: null
-  preset: null
-  friction_smoothing_speed: 0.02
-  quasi_steady_chamber_b: true
-estimator:
-  acceleration_noise: 0.3
-  bias_noise: 1.0
+  params_file: null     # plant parameter file of the model-based terms (relative to this file);
+                        # null = the packaged hydro_plants forestry_crane.yaml (nominal)
+  preset: null          # configuration preset of that file; null = as written (nominal)
+  friction_smoothing_speed: 0.02  # rad/s, v_eps of the controller's friction signum (plant file:
+                        # 0.002); wider so estimator noise near rest does not toggle Coulomb
+  quasi_steady_chamber_b: true    # model terms with pB at its quasi-steady value (RB CB = 0.13 ms)
+estimator:              # Kalman filter on [q, q', d] driven by the model acceleration (seed Sect. 4)
+  acceleration_noise: 0.3   # rad/s^2, std of the model-acceleration input error per period [tuned]
+  bias_noise: 1.0           # rad/s^2/sqrt(s), random walk of the unmodelled acceleration [tuned]
+  initial_velocity_std: 0.02  # rad/s (controllers start with the boom at rest)
+  initial_bias_std: 0.5     # rad/s^2
 gains:
-  lam: 10.0
-  k: 40.0
-  phi: 1.0
+  lam: 18.0     # 1/s, double pole of e'' + 2 lam e' + lam^2 e = 0 (A21) [tuned; start 6]
+  k: 40.0       # rad/s^3, switching gain > |uncertainty of s'| (A24) [bound 31; start 3]
+  phi: 2.0      # rad/s^2, boundary layer of sat(s/phi); k/phi = 20 1/s inside it [tuned]
 limits:
-  gu_min: 50.0
-  output_limit: 1.0
+  gu_min: 50.0          # rad/s^3, floor of gu (nominal gu: ~1500 raising, ~500 lowering)
+  output_limit: 1.0     # valve command clip
