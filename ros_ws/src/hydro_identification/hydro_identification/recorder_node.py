@@ -426,7 +426,13 @@ class RecorderNode:
                              '-p machine:=<machine id> or -p all:=true')
         if compression not in _COMPRESSION:
             raise ValueError(f'unknown compression {compression!r}; use none, zstd or lz4')
-        self.requested = list(dict.fromkeys(self.node.resolve_topic_name(t) for t in requested))
+        resolved = []
+        for t in requested:
+            try:
+                resolved.append(self.node.resolve_topic_name(t))
+            except Exception:  # noqa: BLE001 - rclpy raises RuntimeError/InvalidTopicName...
+                raise ValueError(f'invalid topic name {t!r}') from None
+        self.requested = list(dict.fromkeys(resolved))
         if not output:
             output = datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
         self.writer = Rosbag2McapWriter(Path(output), compression=compression)
@@ -651,14 +657,22 @@ def main(args: list[str] | None = None) -> int:
                signal_handler_options=SignalHandlerOptions.NO)
     recorder = None
     code = 0
+    stop_requested = []
+
+    def on_signal(*_: Any) -> None:
+        stop_requested.append(True)
+        if recorder is not None:
+            recorder.stop()
+    signal.signal(signal.SIGINT, on_signal)    # before anything is created: a signal at any
+    signal.signal(signal.SIGTERM, on_signal)   # point below still ends in a closed file
     try:
         try:
             recorder = RecorderNode()
         except (ValueError, OutputExistsError, OSError) as exc:
             print(f'recorder: error: {exc}', file=sys.stderr)
             return 2
-        signal.signal(signal.SIGINT, recorder.stop)
-        signal.signal(signal.SIGTERM, recorder.stop)
+        if stop_requested:
+            recorder.stop()
         recorder.run()
     except Exception as exc:  # noqa: BLE001 - report one line, exit non-zero
         print(f'recorder: error: {type(exc).__name__}: {exc}', file=sys.stderr)
