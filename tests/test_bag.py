@@ -136,6 +136,13 @@ def test_not_a_recording(tmp_path):
         'version': 5, 'storage_identifier': 'sqlite3', 'relative_file_paths': ['sq_0.db3']}}))
     with pytest.raises(NotARecordingError, match='sqlite3'):
         open_recording(sq)
+    zipped = tmp_path / 'zipped'
+    zipped.mkdir()
+    (zipped / 'metadata.yaml').write_text(yaml.safe_dump({'rosbag2_bagfile_information': {
+        'version': 9, 'storage_identifier': 'mcap', 'compression_mode': 'FILE',
+        'compression_format': 'zstd', 'relative_file_paths': ['zipped_0.mcap.zstd']}}))
+    with pytest.raises(NotARecordingError, match='decompress'):
+        open_recording(zipped)
 
 
 def test_missing_topic_names_what_is_there(tmp_path):

@@ -128,6 +128,23 @@ def test_errors_are_one_line_without_traceback(tmp_path):
     assert r.returncode == 2 and "field 'nope'" in r.stderr and 'Traceback' not in r.stderr
 
 
+def test_select_field_paths():
+    from hydro_identification.inspect_cli import CliError, select_field
+    msg = STORE.types['sensor_msgs/msg/JointState'](
+        STORE.types['std_msgs/msg/Header'](STORE.types['builtin_interfaces/msg/Time'](3, 4), ''),
+        ['a', 'b'], np.array([1.5, 2.5]), np.array([]), np.array([]))
+    assert select_field(msg, 'header.stamp.nanosec') == 4
+    assert select_field(msg, 'position[1]') == 2.5 and select_field(msg, 'name[-1]') == 'b'
+    with pytest.raises(CliError) as info:
+        select_field(msg, 'header.nope')
+    assert info.value.code == 2 and 'stamp' in str(info.value)
+    with pytest.raises(CliError) as info:
+        select_field(msg, 'position[7]')
+    assert info.value.code == 1
+    with pytest.raises(CliError):
+        select_field(msg, 'position..x')
+
+
 def test_hz_statistics():
     s = hz_statistics([0.0, 0.1, 0.2, 0.35])
     assert s['rate'] == pytest.approx(1 / 0.11666666, rel=1e-6)
@@ -155,6 +172,11 @@ def test_live_topic_list_echo_hz_info(tmp_path, ros_env, children):
         r = cli('topic', 'echo', '/live/joint_states', '--once', '--timeout', '15', env=ros_env)
         assert r.returncode == 0, r.stderr
         assert r.stdout.count('---') == 1 and 'name:\n- boom_lift\nposition:\n- ' in r.stdout
+
+        r = cli('topic', 'echo', '/live/joint_states', '--once', '--field', 'position[0]',
+                env=ros_env)
+        assert r.returncode == 0, r.stderr
+        assert float(r.stdout.split('\n')[0]) >= 0 and r.stdout.endswith('---\n')
 
         r = cli('topic', 'echo', '/live/pressure/chamber_a', '--count', '3', '--field',
                 'fluid_pressure', env=ros_env)

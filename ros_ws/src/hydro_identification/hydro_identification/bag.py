@@ -525,6 +525,11 @@ def open_recording(path: Path | str, *, allow_truncated: bool = True) -> Recordi
                 raise NotARecordingError(
                     f'{path} uses {storage!r} storage; only MCAP is supported '
                     '(convert it with `ros2 bag convert` to storage mcap)')
+            if str(meta.get('compression_mode', '')).lower() in ('file', 'message'):
+                raise NotARecordingError(
+                    f'{path} is compressed per {str(meta["compression_mode"]).lower()} '
+                    f'({meta.get("compression_format") or "zstd"}); decompress it first '
+                    '(`ros2 bag decompress`), or record with MCAP chunk compression')
             listed = [path / Path(p).name for p in meta.get('relative_file_paths') or []]
             files = [p for p in listed if p.is_file()]
             missing = [p.name for p in listed if not p.is_file()]

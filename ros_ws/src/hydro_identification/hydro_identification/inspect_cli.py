@@ -84,8 +84,12 @@ def format_message(msg: Any, field: str | None = None) -> str:
 _FIELD_PART = re.compile(r'^([A-Za-z_][A-Za-z0-9_]*)((?:\[-?\d+\])*)$')
 
 
-def select_field(msg: Any, path: str) -> Any:
-    """The value at ``path`` (``header.stamp``, ``position[0]``) of ``msg``."""
+def select_field(msg: Any, path: str, *, names_only: bool = False) -> Any:
+    """The value at ``path`` (``header.stamp``, ``position[0]``) of ``msg``.
+
+    With ``names_only`` the indexes are not applied (to check a path against an empty
+    message of the type before any message arrived).
+    """
     value = msg
     for part in path.split('.'):
         m = _FIELD_PART.match(part)
@@ -98,6 +102,8 @@ def select_field(msg: Any, path: str) -> Any:
             raise CliError(f'field {name!r} of {path!r} does not exist; fields here: '
                            f'{", ".join(have) or "(none)"}', 2)
         value = getattr(value, name)
+        if names_only and indexes:
+            return value
         for idx in re.findall(r'\[(-?\d+)\]', indexes):
             try:
                 value = value[int(idx)]
@@ -249,7 +255,8 @@ def cmd_topic_echo(args: argparse.Namespace) -> int:
         msgtype = _topic_type(live, topic, infos)
         cls = _message_class(msgtype)
         if args.field:
-            select_field(cls(), args.field)  # a wrong path is a usage error, found up front
+            # a wrong path is a usage error, found before any message arrives
+            select_field(cls(), args.field, names_only=True)
         received = 0
 
         def on_message(msg: Any) -> None:
