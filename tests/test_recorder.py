@@ -111,6 +111,12 @@ def test_writer_output_reads_back_with_rosbags_and_mcap(tmp_path):
         got = [reader.deserialize(raw, c.msgtype).position[0]
                for c, _, raw in reader.messages()]
     assert got == [k * 0.5 for k in range(50)]
+    from rosbags.rosbag2 import Reader
+    for path in (tmp_path / 'bag', tmp_path / 'bag' / 'bag_0.mcap'):   # directory, bare file
+        with Reader(path) as reader:
+            assert reader.message_count == 50
+            assert [c.msgcount for c in reader.connections] == [50]
+            assert sum(1 for _ in reader.messages()) == 50
     with open(tmp_path / 'bag' / 'bag_0.mcap', 'rb') as f:
         reader = make_reader(f)
         summary = reader.get_summary()
