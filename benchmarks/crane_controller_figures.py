@@ -6,11 +6,13 @@ controller always uses the nominal model, the plant is the nominal parameter set
 'perturbed' preset (telescope 70 % out, outer boom moved, 130 kg logs: seed 000 Sect. 5).
 Prints a markdown table (means over the pressure-noise seeds) that the README quotes:
 
-    .venv/bin/python benchmarks/crane_controller_figures.py [--seeds 0 1 2] [--offset 0.05]
+    .venv/bin/python benchmarks/crane_controller_figures.py [--seeds 0 1 2] [--offsets 0 0.05]
 
+One table per initial offset: 0 starts the boom at rest on the reference; 0.05 rad starts it
+above the reference, "positioned away from the desired trajectory" as in the paper's
+Figs. 11-14, so the settling time means something.
 Columns: RMSE and maximum of e = q - q_d (mrad); settling time (s) -- when |e| last leaves the
-band of 2 % of the reference range (8 mrad), counted from the start of the run (with
-``--offset`` the boom starts that far from the reference, as in the paper's Figs. 11-14);
+band of 2 % of the reference range (8 mrad), counted from the start of the run;
 chattering index = total variation of the valve command per second (1/s); pressure oscillation
 = RMS of the chamber-A pressure above 2 Hz (kPa). See :mod:`hydro_controllers.metrics`.
 """
@@ -61,24 +63,28 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2],
                     help='pressure-noise seeds to average over (default 0 1 2)')
-    ap.add_argument('--offset', type=float, default=0.0,
-                    help='initial position offset from the reference start, rad (default 0)')
+    ap.add_argument('--offsets', type=float, nargs='+', default=[0.0, 0.05],
+                    help='initial position offsets from the reference start, rad, one table '
+                         'each (default 0 0.05)')
     ap.add_argument('--families', nargs='+', default=list(FAMILIES), choices=FAMILIES)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    print(f'Default manoeuvre: {DEFAULT_SPECS["forestry_crane"]}; initial offset '
-          f'{args.offset} rad; means over seeds {args.seeds}.\n')
-    print('| family | plant | RMSE (mrad) | max error (mrad) | settling (s) | '
-          'chattering (1/s) | pressure osc. (kPa) |')
-    print('|---|---|---:|---:|---:|---:|---:|')
-    for preset in ('nominal', 'perturbed'):
-        for family in args.families:
-            ms = [run_family(family, preset, s, args.offset) for s in args.seeds]
-            m = {k: float(np.mean([x[k] for x in ms])) for k in ms[0]}
-            print(f'| {family} | {preset} | {m["rmse"] * 1e3:.2f} | {m["max_error"] * 1e3:.2f} '
-                  f'| {m["settling_time"]:.2f} | {m["chattering"]:.2f} '
-                  f'| {m["pressure_oscillation"] / 1e3:.1f} |', flush=True)
-    print(f'\n({len(args.families) * 2 * len(args.seeds)} closed-loop runs of '
+    print(f'Default manoeuvre: {DEFAULT_SPECS["forestry_crane"]}; means over pressure-noise '
+          f'seeds {args.seeds}; controllers on the nominal model.')
+    for offset in args.offsets:
+        print(f'\nInitial offset {offset:+.3f} rad:\n')
+        print('| family | plant | RMSE (mrad) | max error (mrad) | settling (s) | '
+              'chattering (1/s) | pressure osc. (kPa) |')
+        print('|---|---|---:|---:|---:|---:|---:|')
+        for preset in ('nominal', 'perturbed'):
+            for family in args.families:
+                ms = [run_family(family, preset, s, offset) for s in args.seeds]
+                m = {k: float(np.mean([x[k] for x in ms])) for k in ms[0]}
+                print(f'| {family} | {preset} | {m["rmse"] * 1e3:.2f} '
+                      f'| {m["max_error"] * 1e3:.2f} | {m["settling_time"]:.2f} '
+                      f'| {m["chattering"]:.2f} | {m["pressure_oscillation"] / 1e3:.1f} |',
+                      flush=True)
+    print(f'\n({len(args.families) * 2 * len(args.seeds) * len(args.offsets)} closed-loop runs of '
           f'{default_trajectory().duration:.0f} s at 1 kHz in {time.perf_counter() - t0:.1f} s)',
           file=sys.stderr)
     return 0

@@ -204,8 +204,12 @@ class SlidingModeController:
         j = self.joint
         dt = self.clock.step(t)
         pr = meas.pressures
-        pa = pr['chamber_a']
-        pb = pr['chamber_b']
+        try:
+            pa = pr['chamber_a']
+            pb = pr['chamber_b']
+        except KeyError:
+            raise ValueError(f'{self.family}: the measurement needs pressures chamber_a and '
+                             f'chamber_b (Pa), got {sorted(pr)}') from None
         q, v, a = self.estimator.update(meas.position[j], pa, pb, dt)
         f, gp, gm = self.model.terms(q, v, a, pa, pb)
         e = q - ref.position[j]
