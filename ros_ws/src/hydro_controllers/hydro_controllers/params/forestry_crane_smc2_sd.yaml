@@ -6,9 +6,11 @@
 # hydro_controllers.closed_loop on the default crane manoeuvre (0.4 rad lift/lower, 10 s), on
 # the nominal plant and the 'perturbed' preset (telescope 70 %, outer boom moved, 130 kg logs;
 # the controller keeps the nominal model), pressure noise seeds 0 and 1:
-#   smc2_sd: same surface as smc2; alpha0, alpha1, beta0, beta1 with the least chattering whose
-#   RMSE stays within 10 % of smc2's. alpha1 > 0 only added chattering (s is noise-dominated
-#   near the surface), so the pick keeps alpha1 = 0 and uses the state-dependent beta.
+#   smc2_sd: same surface as smc2; among genuinely state-dependent gain sets (alpha1 or
+#   beta1 > 0), the one with the least chattering whose RMSE stays within 10 % of smc2's.
+#   alpha1 > 0 only added chattering (s is noise-dominated near the surface: alpha1 = 2, 5
+#   gave +4 %, +18 %), so the pick keeps alpha1 = 0 and makes beta state-dependent. Without
+#   the restriction the rule would pick alpha1 = beta1 = 0, i.e. smc2 with alpha = 0.5.
 family: smc2_sd
 machine: forestry_crane
 nominal_model:
