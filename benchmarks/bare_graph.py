@@ -27,6 +27,7 @@ from trajectory_msgs.msg import JointTrajectory
 from hydro_msgs_py import convert, qos
 from hydro_msgs_py.domain import Reference
 from hydro_msgs_py.interfaces import machine_interface
+from hydro_msgs_py.spin import LeanSpinner
 
 MI = machine_interface('forestry_crane')
 Q = qos.data_qos('lockstep')
@@ -43,7 +44,7 @@ def spin_until(ex, cond, timeout):
         rem = end - time.monotonic()
         if rem <= 0:
             return False
-        ex.spin_once(timeout_sec=rem)
+        ex.spin_once(min(rem, 0.05))
     return True
 
 
@@ -52,7 +53,7 @@ def role_pong(node, ex, args):
     out = Float64MultiArray(data=[0.0])
     node.create_subscription(JointState, '/bench/ping', lambda m: pub.publish(out), Q)
     while rclpy.ok():
-        ex.spin_once(timeout_sec=0.1)
+        ex.spin_once(0.1)
 
 
 def role_ping(node, ex, args):
@@ -92,7 +93,10 @@ def role_plant(node, ex, args):
                     and pub_c.get_subscription_count() >= args.clock_subs
                     and all(p.get_subscription_count() >= args.topic_subs for p in pub_p), 60)
     if not ok:
-        print('bare plant: graph not connected', file=sys.stderr)
+        print(f'bare plant: graph not connected: joint_states {pub_js.get_subscription_count()}'
+              f'/{args.state_subs}, clock {pub_c.get_subscription_count()}/{args.clock_subs}, '
+              f'pressures {[p.get_subscription_count() for p in pub_p]}/{args.topic_subs}',
+              file=sys.stderr)
         sys.exit(3)
     js = JointState(name=list(MI.joints), effort=[0.0])
     pm = [FluidPressure() for _ in pub_p]
@@ -134,29 +138,29 @@ def role_reference(node, ex, args):
             pub.publish(convert.reference_msg(r0, r1, MI.joints))
     node.create_subscription(Clock, MI.clock, on_clock, Q)
     while rclpy.ok():
-        ex.spin_once(timeout_sec=0.1)
+        ex.spin_once(0.1)
 
 
 def role_controller(node, ex, args):
     pub = node.create_publisher(JointState, MI.command, Q)
     spin_until(ex, lambda: pub.get_subscription_count() >= args.cmd_subs, 60)
     have: dict[int, int] = {}
-    need = 2 + len(MI.pressures)
+    need = 2 + len(MI.control_pressures)
     cmd = JointState(name=list(MI.commands))
 
-    def mark(stamp, header):
+    def mark(stamp, msg):
         have[stamp] = have.get(stamp, 0) + 1
         if have[stamp] == need:
             del have[stamp]
-            cmd.header.stamp = header.stamp
+            cmd.header.stamp = msg.header.stamp
             cmd.position = [0.0]
             pub.publish(cmd)
     node.create_subscription(JointState, MI.joint_states, lambda m: mark(stamp_of(m), m), Q)
-    for n in MI.pressures:
+    for n in MI.control_pressures:
         node.create_subscription(FluidPressure, MI.pressure(n), lambda m: mark(stamp_of(m), m), Q)
     node.create_subscription(JointTrajectory, MI.reference, lambda m: mark(stamp_of(m), m), Q)
     while rclpy.ok():
-        ex.spin_once(timeout_sec=0.1)
+        ex.spin_once(0.1)
 
 
 def main() -> int:
@@ -168,11 +172,17 @@ def main() -> int:
     ap.add_argument('--topic-subs', type=int, default=1)
     ap.add_argument('--ref-subs', type=int, default=2)
     ap.add_argument('--cmd-subs', type=int, default=2)
+    ap.add_argument('--spinner', choices=('lean', 'executor'), default='lean',
+                    help="lean: hydro_msgs_py.spin.LeanSpinner, as the hydro nodes use; "
+                         "executor: rclpy's SingleThreadedExecutor")
     args = ap.parse_args()
     rclpy.init()
     node = Node(f'bare_{args.role}')
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
+    if args.spinner == 'lean':
+        ex = LeanSpinner(node)
+    else:
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
     try:
         globals()[f'role_{args.role}'](node, ex, args)
     except KeyboardInterrupt:

@@ -24,13 +24,13 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import FluidPressure, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from hydro_msgs_py import convert, qos
+from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement
 from hydro_msgs_py.interfaces import machine_interface
 from hydro_controllers.registry import make_controller
@@ -40,7 +40,7 @@ NS = 1_000_000_000
 
 class ControllerNode(Node):
     def __init__(self) -> None:
-        super().__init__('controller')
+        super().__init__('controller', start_parameter_services=False)
         P = self.declare_parameter
         self.machine = P('machine', 'forestry_crane').value
         self.family = P('family', 'smc1_sd').value
@@ -54,6 +54,7 @@ class ControllerNode(Node):
         if self.mode not in qos.MODES:
             raise ValueError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
         self.mi = mi = machine_interface(self.machine)
+        self.pressures = mi.control_pressures or mi.pressures
         self.controller = make_controller(self.family, params_file or None, machine=self.machine,
                                           control_period=1.0 / rate)
         self.dq = qos.data_qos(self.mode)
@@ -75,19 +76,16 @@ class ControllerNode(Node):
         self.attached = False
         self._cmd = JointState(name=list(mi.commands))
         self._cmd.header.frame_id = self.controller_id
-        # a steady clock: with use_sim_time the ROS clock stands still until /clock flows
-        self.timer = self.create_timer(0.02, self._attach_when_matched,
-                                       clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
+        self.spinner = LeanSpinner(self)
 
     # --- connection -------------------------------------------------------------------
     def _attach_when_matched(self) -> None:
         if self.attached or self.pub_cmd.get_subscription_count() < self.min_cmd_subs:
             return
         self.attached = True
-        self.timer.cancel()
         mi = self.mi
         self.create_subscription(JointState, mi.joint_states, self._on_joint_state, self.dq)
-        for name in mi.pressures:
+        for name in self.pressures:
             self.create_subscription(FluidPressure, mi.pressure(name),
                                      lambda msg, n=name: self._on_pressure(n, msg), self.dq)
         self.create_subscription(JointTrajectory, mi.reference, self._on_reference, self.dq)
@@ -138,7 +136,7 @@ class ControllerNode(Node):
     # --- control ----------------------------------------------------------------------
     def _try(self, stamp: int) -> None:
         e = self.meas.get(stamp)
-        if e is None or 'js' not in e or len(e['p']) < len(self.mi.pressures):
+        if e is None or 'js' not in e or len(e['p']) < len(self.pressures):
             return
         if self.mode == 'lockstep':
             ref = self.refs.pop(stamp, None)
@@ -190,7 +188,10 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = ControllerNode()
-        rclpy.spin(node)
+        while rclpy.ok():
+            if not node.attached:
+                node._attach_when_matched()
+            node.spinner.spin_once(0.02 if not node.attached else 0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:

@@ -21,14 +21,13 @@ import sys
 import rclpy
 import yaml
 from rclpy.executors import ExternalShutdownException
-from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from hydro_msgs_py import convert, qos
-from hydro_msgs_py.domain import Reference
+from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.interfaces import machine_interface
 from hydro_controllers.trajectories import default_trajectory, make_trajectory
 
@@ -51,7 +50,7 @@ def load_trajectory_spec(text: str) -> dict | None:
 
 class ReferenceNode(Node):
     def __init__(self) -> None:
-        super().__init__('reference')
+        super().__init__('reference', start_parameter_services=False)
         P = self.declare_parameter
         self.machine = P('machine', 'forestry_crane').value
         self.mode = P('mode', 'lockstep').value
@@ -62,19 +61,17 @@ class ReferenceNode(Node):
         self.mi = mi = machine_interface(self.machine)
         self.h_ns = int(round(NS / rate))
         self.pub = self.create_publisher(JointTrajectory, mi.reference, qos.data_qos(self.mode))
+        self.out = convert.ReferenceMessage(mi.joints, self.h_ns)
         self.first = True
         self.s0: int | None = None
         self.count = 0
         self.attached = False
-        # a steady clock: with use_sim_time the ROS clock stands still until /clock flows
-        self.timer = self.create_timer(0.02, self._attach_when_matched,
-                                       clock=SteadyClock(clock_type=ClockType.STEADY_TIME))
+        self.spinner = LeanSpinner(self)
 
     def _attach_when_matched(self) -> None:
         if self.attached or self.pub.get_subscription_count() < self.min_subs:
             return
         self.attached = True
-        self.timer.cancel()
         if self.mode == 'lockstep':
             self.create_subscription(Clock, self.mi.clock, self._on_clock, qos.clock_qos())
         else:
@@ -82,15 +79,13 @@ class ReferenceNode(Node):
                                      qos.data_qos('realtime'))
         self.get_logger().info('reference attached')
 
-    def sample(self, stamp_ns: int, traj_ns: int) -> Reference:
-        pos, vel, acc, jerk = self.traj.sample(traj_ns / NS)
-        return Reference(stamp_ns=stamp_ns, position=[pos], velocity=[vel], acceleration=[acc],
-                         jerk=[jerk])
+    def sample(self, traj_ns: int) -> tuple[list[float], list[float], list[float]]:
+        pos, vel, acc, _ = self.traj.sample_joints(traj_ns / NS)
+        return pos, vel, acc
 
     def publish(self, stamp_ns: int, traj_ns: int) -> None:
-        now = self.sample(stamp_ns, traj_ns)
-        nxt = self.sample(stamp_ns + self.h_ns, traj_ns + self.h_ns)
-        self.pub.publish(convert.reference_msg(now, nxt, self.mi.joints))
+        self.pub.publish(self.out.fill(stamp_ns, self.sample(traj_ns),
+                                       self.sample(traj_ns + self.h_ns)))
         self.count += 1
 
     def _on_clock(self, msg: Clock) -> None:
@@ -112,7 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = ReferenceNode()
-        rclpy.spin(node)
+        while rclpy.ok():
+            if not node.attached:
+                node._attach_when_matched()
+            node.spinner.spin_once(0.02 if not node.attached else 0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, OSError, yaml.YAMLError) as exc:

@@ -90,6 +90,25 @@ def reference_msg(now: Reference, preview: Reference, names) -> JointTrajectory:
     return msg
 
 
+class ReferenceMessage:
+    """A reusable two-point reference message (the reference node's hot path): :meth:`fill`
+    writes the values into the same message object, as :func:`reference_msg` lays them out."""
+
+    def __init__(self, names, preview_ns: int) -> None:
+        self.msg = JointTrajectory(joint_names=list(names))
+        self.msg.points = [JointTrajectoryPoint(), JointTrajectoryPoint(
+            time_from_start=Duration(sec=int(preview_ns // NS), nanosec=int(preview_ns % NS)))]
+
+    def fill(self, stamp_ns: int, now: tuple, preview: tuple) -> JointTrajectory:
+        """``now``/``preview``: (positions, velocities, accelerations) lists of floats."""
+        self.msg.header.stamp = to_time(stamp_ns)
+        for pt, (pos, vel, acc) in zip(self.msg.points, (now, preview)):
+            pt.positions = pos
+            pt.velocities = vel
+            pt.accelerations = acc
+        return self.msg
+
+
 def from_reference_msg(msg: JointTrajectory) -> Reference:
     if not msg.points:
         raise ValueError('reference message has no points')

@@ -28,6 +28,7 @@ class MachineInterface:
     commands: tuple[str, ...]         # names of command channels
     command_units: tuple[str, ...]
     torque_frames: tuple[str, ...] = field(default=())  # joints whose torque is published
+    control_pressures: tuple[str, ...] = field(default=())  # what controllers subscribe to
 
     # --- topic names -------------------------------------------------------------------
     @property
@@ -82,6 +83,7 @@ CRANE = MachineInterface(
     pressures=('chamber_a', 'chamber_b', 'supply'),
     commands=('boom_valve',), command_units=('1 (spool, -1..1)',),
     torque_frames=('boom_lift',),
+    control_pressures=('chamber_a', 'chamber_b'),
 )
 
 MACHINES: dict[str, MachineInterface] = {CRANE.machine: CRANE}

@@ -35,14 +35,13 @@ class CraneAdapter:
     def measure(self, stamp_ns: int) -> Measurement:
         state = self.model.states[0]
         q, pressures = self.sensors.measure(state, self.params.supply_pressure)
-        out = self.model.outputs()
-        force = float(out['force'][0])
+        force, torque = self.model.force_torque()
         return Measurement(stamp_ns=stamp_ns, position=[q], velocity=[], effort=[force],
-                           pressures=pressures, torque=[float(out['torque'][0])])
+                           pressures=pressures, torque=[torque])
 
     def step(self, t: float, command: list[float]) -> None:
         tau = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        self.model.step(command[0], tau)
+        self.model.step_one(command[0], tau)
 
     def true_state(self) -> dict[str, float]:
         s = self.model.states[0]

@@ -28,7 +28,7 @@ import time
 from collections import Counter
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -37,6 +37,7 @@ from sensor_msgs.msg import FluidPressure, JointState
 
 from hydro_msgs_py import convert, qos
 from hydro_msgs_py.convert import to_time
+from hydro_msgs_py.spin import LeanSpinner
 from hydro_plants.machines import make_adapter
 from hydro_plants.paramfile import ParameterError
 from hydro_plants.supervision import CommandSupervisor
@@ -48,7 +49,7 @@ class PlantNode(Node):
     """ROS adapter of a simulated machine."""
 
     def __init__(self) -> None:
-        super().__init__('plant')
+        super().__init__('plant', start_parameter_services=False)
         P = self.declare_parameter
         self.machine = P('machine', 'forestry_crane').value
         self.mode = P('mode', 'lockstep').value
@@ -111,8 +112,7 @@ class PlantNode(Node):
         if mi.torque_frames:
             self._tq.header.frame_id = mi.torque_frames[0]
         self._clock = Clock()
-        self.executor_ = SingleThreadedExecutor()
-        self.executor_.add_node(self)
+        self.spinner = LeanSpinner(self)
 
     # --- inputs -----------------------------------------------------------------------
     def _on_command(self, msg: JointState) -> None:
@@ -188,7 +188,7 @@ class PlantNode(Node):
                                 f'joint_states has {self.pub_js.get_subscription_count()} '
                                 f'subscribers (needs {self.min_state_subs})')
                 return False
-            self.executor_.spin_once(timeout_sec=0.05)
+            self.spinner.spin_once(0.05)
         return True
 
     # --- loops ------------------------------------------------------------------------
@@ -214,7 +214,7 @@ class PlantNode(Node):
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
                     break
-                self.executor_.spin_once(timeout_sec=remaining)
+                self.spinner.spin_once(remaining)
             values = self.pending.pop(t_ns, None)
             for stale in [s for s in self.pending if s < t_ns]:
                 del self.pending[stale]
@@ -237,7 +237,7 @@ class PlantNode(Node):
                 remaining = next_t - time.perf_counter()
                 if remaining <= 0:
                     break
-                self.executor_.spin_once(timeout_sec=remaining)
+                self.spinner.spin_once(remaining)
             lateness = time.perf_counter() - next_t
             if lateness > period:
                 self.rt['deadline_misses'] += 1

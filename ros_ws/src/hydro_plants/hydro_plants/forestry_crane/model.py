@@ -99,6 +99,21 @@ class ForestryCrane:
         self.time += self.control_period
         return self.states
 
+    def step_one(self, u: float, tau_ext: float = 0.0) -> None:
+        """:meth:`step` for batch member 0 with plain floats (the plant node's hot path)."""
+        u = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
+        k.rk4_period(self.states[0], u, tau_ext, self.vector[0], self.control_period,
+                     self.substeps)
+        self.time += self.control_period
+
+    def force_torque(self) -> tuple[float, float]:
+        """(cylinder force N (A8), joint torque N m (A5)) of batch member 0."""
+        s = self.states[0]
+        p = self.vector[0]
+        _, jac, _ = k.geometry(s[0], p)
+        force = s[2] * p[k.AA] - s[3] * p[k.AB]
+        return float(force), float(jac * force)
+
     def simulate(self, u, x0=None, load: Optional[LoadFunction] = None,
                  tau_ext=None) -> np.ndarray:
         """Simulate from a command time series.
