@@ -29,7 +29,7 @@ def main(argv=None) -> int:
                     help='simulated time of the takeover, s (default 5)')
     ap.add_argument('--warmup', type=int, default=50,
                     help='periods the second controller computes in shadow first (default 50)')
-    ap.add_argument('--start-delay', type=float, default=1.0,
+    ap.add_argument('--start-delay', type=float, default=0.01,
                     help='wall seconds after the start before the second process is launched')
     add_common_args(ap)
     args = ap.parse_args(argv)

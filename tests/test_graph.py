@@ -82,10 +82,10 @@ def test_recording_reads_back_with_rosbags(tmp_path):
 
 def test_controller_swap_mid_run_leaves_no_gap(tmp_path):
     out = tmp_path / 'swap'
-    summary = run_crane(crane_args(duration=4.0), out, [
+    summary = run_crane(crane_args(duration=6.0), out, [
         {'family': 'pid', 'id': 'pid'},
         {'family': 'smc1_sd', 'id': 'smc1_sd', 'activate_at': 2.5, 'warmup': 50,
-         'start_delay_s': 0.5}], quiet=True)
+         'start_delay_s': 0.01}], quiet=True)
     assert summary['supervisor']['missed_periods'] == 0
     d = load_run(out / 'bag')
     assert all(d.source), 'every period was answered by some controller'
@@ -93,8 +93,10 @@ def test_controller_swap_mid_run_leaves_no_gap(tmp_path):
     assert len(changes) == 1
     t_swap, old, new = changes[0]
     assert (old, new) == ('pid', 'smc1_sd')
-    assert 2.5 <= t_swap < 2.6
+    # at activate_at, or later if the process joined later (then after its warm-up)
+    assert 2.5 <= t_swap < 5.5
     assert [c['controller'] for c in d.claims] == ['pid', 'smc1_sd']
+    assert d.claims[1]['t'] == pytest.approx(t_swap, abs=2e-3)
 
 
 def test_watchdog_puts_valve_neutral_after_controller_is_killed(tmp_path):

@@ -111,7 +111,7 @@ class PlantNode(Node):
         self._tq = WrenchStamped()
         if mi.torque_frames:
             self._tq.header.frame_id = mi.torque_frames[0]
-        self._clock = Clock()
+        self._clock_msg = Clock()
         self.spinner = LeanSpinner(self)
 
     # --- inputs -----------------------------------------------------------------------
@@ -139,8 +139,8 @@ class PlantNode(Node):
         m = self.adapter.measure(stamp_ns)
         st = to_time(stamp_ns)
         if self.pub_clock is not None:
-            self._clock.clock = st
-            self.pub_clock.publish(self._clock)
+            self._clock_msg.clock = st
+            self.pub_clock.publish(self._clock_msg)
             self.counts[self.mi.clock] += 1
         js = self._js
         js.header.stamp = st
