@@ -7,11 +7,12 @@ reference for that stamp (lockstep) or the latest reference (realtime), calls
 names the controller, so the recording shows who commanded each period.
 
 Swapping controllers: start another controller node on the same topics. It runs in shadow
-(computing, not publishing) for ``warmup_periods``, then, at or after ``activate_at`` (sim
-seconds; negative = as soon as warm), claims ``<ns>/controller/active`` (transient-local) and
-publishes. A controller that sees a newer claim by another stops publishing. Both publish for
-at most the periods the claim takes to arrive, and the plant takes the first answer to each
-stamp, so the plant never misses a period.
+(computing, not publishing) for ``warmup_periods``, then claims ``<ns>/controller/active``
+(transient-local): "I command from t = T", with T = ``activate_at`` or, if that has passed,
+``takeover_lead`` seconds ahead, so that the controller in charge learns it in time. The
+controller in charge stops at T, the new one starts at T; the plant takes the first answer
+to each stamp, so it never misses a period even if a claim arrives late (then both answer
+for a while and the old one's answers still count).
 
 Its inputs are attached only once its command publisher is matched by ``min_command_subscribers``
 subscribers (the plant, and the recorder when there is one), so a plant that sees this node
@@ -50,6 +51,7 @@ class ControllerNode(Node):
         self.controller_id = P('controller_id', '').value or self.family
         self.activate_at = float(P('activate_at', -1.0).value)
         self.warmup = int(P('warmup_periods', 0).value)
+        self.lead = float(P('takeover_lead', 0.3).value)
         self.min_cmd_subs = int(P('min_command_subscribers', 1).value)
         if self.mode not in qos.MODES:
             raise ValueError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
@@ -66,9 +68,9 @@ class ControllerNode(Node):
         self.meas: dict[int, dict] = {}
         self.refs: dict[int, object] = {}
         self.latest_ref = None
-        self.active = False
-        self.handed_over = False
-        self.claim_stamp = -1
+        self.claim_stamp: int | None = None    # I command stamps >= claim_stamp ...
+        self.until_stamp: int | None = None    # ... and < until_stamp (set by a takeover)
+        self.others_claimed = False
         self.computed = 0
         self.published = 0
         self.failures = 0
@@ -125,13 +127,28 @@ class ControllerNode(Node):
         if not msg.status:
             return
         name, message, _ = convert.status_values(msg)
+        if name == self.controller_id or message != 'active':
+            return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-        if name != self.controller_id and message == 'active' and stamp >= self.claim_stamp \
-                and self.active:
-            self.active = False
-            self.handed_over = True
-            self.get_logger().info(f'{self.controller_id}: {name} took over at '
-                                   f't={stamp / NS:.3f} s; stopping my commands')
+        self.others_claimed = True
+        if self.claim_stamp is not None and stamp >= self.claim_stamp and \
+                (self.until_stamp is None or stamp < self.until_stamp):
+            self.until_stamp = stamp
+            self.get_logger().info(f'{self.controller_id}: {name} takes over at '
+                                   f't={stamp / NS:.3f} s; my commands stop there')
+
+    def _claim(self, stamp: int, t: float) -> None:
+        """Announce from which stamp this controller commands. A takeover is announced
+        ``takeover_lead`` ahead, so the controller in charge learns it before it happens; the
+        claim waits until every controller on the graph has matched the claim topic."""
+        if self.pub_active.get_subscription_count() < self.count_publishers(self.mi.command):
+            return
+        start = max(self.activate_at, t + (self.lead if self.others_claimed else 0.0))
+        self.claim_stamp = stamp + int(round((start - t) * NS))
+        self.pub_active.publish(convert.status_msg(
+            self.claim_stamp, self.controller_id, 'active',
+            {'family': self.family, 'since_s': f'{start:.6f}'}))
+        self.get_logger().info(f'{self.controller_id} commands from t={start:.3f} s')
 
     # --- control ----------------------------------------------------------------------
     def _try(self, stamp: int) -> None:
@@ -168,15 +185,10 @@ class ControllerNode(Node):
                                         f't={t:.4f}: {exc}; sending neutral')
             values = [0.0] * len(self.mi.commands)
         self.computed += 1
-        if not self.active and not self.handed_over and self.computed > self.warmup \
-                and t >= self.activate_at:
-            self.active = True
-            self.claim_stamp = stamp
-            self.pub_active.publish(convert.status_msg(
-                stamp, self.controller_id, 'active',
-                {'family': self.family, 'since_s': f'{t:.6f}'}))
-            self.get_logger().info(f'{self.controller_id} active at t={t:.3f} s')
-        if self.active:
+        if self.claim_stamp is None and self.computed > self.warmup:
+            self._claim(stamp, t)
+        if self.claim_stamp is not None and stamp >= self.claim_stamp and \
+                (self.until_stamp is None or stamp < self.until_stamp):
             self._cmd.header.stamp = js.header.stamp
             self._cmd.position = [float(v) for v in values]
             self.pub_cmd.publish(self._cmd)
