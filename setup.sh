@@ -28,6 +28,10 @@ echo "setup: installing hydro packages (editable)"
 for p in "${pkgs[@]}"; do
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e "$p"
 done
+# command-line tools where a shell finds them (nodes stay in lib/<package>/, where ros2 run looks)
+for tool in "$venv"/lib/hydro_*/hydro-*; do
+  [ -e "$tool" ] && ln -sf "$tool" "$venv/bin/$(basename "$tool")"
+done
 "$venv/bin/python" -c "import rclpy, hydro_msgs_py, hydro_plants, hydro_controllers, hydro_identification, hydro_scenarios" 
 echo "$want" > "$venv/.hydro-setup"
 echo "setup: done ($venv)"
