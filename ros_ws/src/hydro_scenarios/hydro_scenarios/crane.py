@@ -127,11 +127,12 @@ def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
                 on_progress(nodes, t)
             if t is not None and t > state['last'] and not quiet:
                 state['last'] = t
-                print(f'\rscenario: simulated {t:5.1f} / {args.duration:g} s', end='',
-                      file=sys.stderr, flush=True)
+                tty = sys.stderr.isatty()
+                print(f'{chr(13) if tty else ""}scenario: simulated {t:5.1f} / {args.duration:g} s',
+                      end='' if tty else '\n', file=sys.stderr, flush=True)
 
         nodes.wait(timeout=120 + 30 * args.duration, progress=progress)
-        if not quiet:
+        if not quiet and sys.stderr.isatty():
             print(file=sys.stderr)
     finally:
         nodes.stop()
