@@ -17,15 +17,18 @@ from hydro_scenarios.crane import add_common_args, prepare_out, run_crane
 from hydro_scenarios.orchestration import ScenarioError
 
 FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
+EXPERIMENTS = ('excitation',)   # open-loop identification input (periodic valve commands)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split('\n\n', 1)[1])
-    ap.add_argument('--controller', choices=FAMILIES, default='smc1_sd',
+    ap.add_argument('--controller', choices=FAMILIES + EXPERIMENTS, default='smc1_sd',
                     help='controller family (default smc1_sd: 1st-order SMC with '
-                         'state-dependent gain, the paper\'s recommendation)')
+                         'state-dependent gain, the paper\'s recommendation), or '
+                         "'excitation': periodic valve inputs of several amplitudes for "
+                         'identification (seed 000 Sect. 4.1)')
     ap.add_argument('--controller-params', default='',
                     help='controller parameter file (default: the packaged one of the family)')
     ap.add_argument('--no-report', action='store_true', help='record only, skip report/plots')

@@ -34,6 +34,7 @@ from hydro_msgs_py import convert, qos
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement
 from hydro_msgs_py.interfaces import machine_interface
+from hydro_controllers.excitation import EXPERIMENTS, make_experiment
 from hydro_controllers.registry import make_controller
 
 NS = 1_000_000_000
@@ -57,8 +58,11 @@ class ControllerNode(Node):
             raise ValueError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
         self.mi = mi = machine_interface(self.machine)
         self.pressures = mi.control_pressures or mi.pressures
-        self.controller = make_controller(self.family, params_file or None, machine=self.machine,
-                                          control_period=1.0 / rate)
+        if self.family in EXPERIMENTS:      # identification experiments (periodic valve inputs)
+            self.controller = make_experiment(self.family, params_file or None)
+        else:
+            self.controller = make_controller(self.family, params_file or None,
+                                              machine=self.machine, control_period=1.0 / rate)
         self.dq = qos.data_qos(self.mode)
         self.pub_cmd = self.create_publisher(JointState, mi.command, self.dq)
         self.pub_active = self.create_publisher(DiagnosticArray, mi.active_controller,

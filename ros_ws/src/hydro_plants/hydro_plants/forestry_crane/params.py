@@ -116,6 +116,9 @@ class CraneParams:
     pressure_range: tuple[float, float] = (-1.0e5, 25.0e6)  # Pa
     initial_position: float = 0.0         # rad
     substeps: int = 10
+    # Identified rigid-body constants (kg m^2, kg m, kg m, kg m^2) that replace the ones
+    # computed from links + configuration (a calibrated parameter file sets them).
+    rigid_body: dict[str, float] | None = None
 
     # --- derived ----------------------------------------------------------------------
     @property
@@ -128,6 +131,9 @@ class CraneParams:
 
     @property
     def theta(self) -> tuple[float, float, float, float]:
+        if self.rigid_body:
+            rb = self.rigid_body
+            return rb['th1'], rb['th2'], rb['th3'], rb['th4']
         return rigid_body_constants(self.links, self.configuration)
 
     def with_preset(self, name: str) -> 'CraneParams':
@@ -204,6 +210,12 @@ class CraneParams:
                           ('viscous_asymmetry', 'friction.viscous_asymmetry')]:
             kw[key] = r.get(path, getattr(p, key))
         kw['substeps'] = int(r.get('simulation.substeps', p.substeps, lo=1, hi=1000))
+        if data.get('rigid_body') is not None:
+            if not isinstance(data['rigid_body'], dict):
+                r.errors.append('rigid_body: must map th1..th4 to numbers')
+            else:
+                kw['rigid_body'] = {k: r.get(f'rigid_body.{k}', positive=True)
+                                    for k in ('th1', 'th2', 'th3', 'th4')}
         rng = (data.get('sensors') or {}).get('pressure_range', list(p.pressure_range))
         try:
             kw['pressure_range'] = (float(rng[0]), float(rng[1]))
@@ -250,6 +262,7 @@ class CraneParams:
                         'pressure_range': list(self.pressure_range)},
             'initial': {'position': self.initial_position},
             'simulation': {'substeps': self.substeps},
+            **({'rigid_body': dict(self.rigid_body)} if self.rigid_body else {}),
         }
 
 
