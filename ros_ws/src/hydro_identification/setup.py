@@ -25,6 +25,7 @@ setup(
         'console_scripts': [
             'recorder = hydro_identification.recorder_node:main',
             'hydro-inspect = hydro_identification.inspect_cli:main',
+            'hydro-identify = hydro_identification.identify_cli:main',
         ],
     },
 )

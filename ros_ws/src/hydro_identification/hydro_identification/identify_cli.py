@@ -1,0 +1,261 @@
+"""``hydro-identify``: calibrate machine models from recordings, validate them.
+
+    hydro-identify fit --recording RUN_DIR [--map topics.yaml] --model forestry_crane \\
+        --params nominal.yaml --out OUT_DIR
+    hydro-identify validate --recording OTHER_RUN --model forestry_crane \\
+        --params OUT_DIR/params.yaml --out OUT_DIR2
+
+``fit`` writes ``OUT_DIR/params.yaml`` (a parameter file the plant node starts from:
+``-p params_file:=OUT_DIR/params.yaml``), ``report.json``, ``report.md`` and plots of measured
+vs simulated signals on the estimation and the validation part of the record. Exit codes:
+0 done, 2 bad input (named in one line), 3 data that do not excite the parameters.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from hydro_identification import ident_report as rep
+from hydro_identification.models import MODELS, ident_model
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_NOT_EXCITING = 0, 1, 2, 3
+
+
+class UserError(Exception):
+    """A problem with the command line, the files or the data, told in one line."""
+
+
+def say(msg: str) -> None:
+    print(f'hydro-identify: {msg}', file=sys.stderr, flush=True)
+
+
+def _prepare_out(path: Path) -> Path:
+    if path.exists() and any(path.iterdir()):
+        raise UserError(f'output folder {path} exists and is not empty; choose another --out')
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def load_uniform(recording: Path, map_file: Path | None, model, period: float | None = None):
+    from hydro_identification.signals import TopicMap, default_map, load_signals
+    tmap = TopicMap.load(map_file) if map_file else default_map(model.name)
+    sigset = load_signals(recording, tmap, signals=list(model.signals))
+    return sigset.resample(period=period)
+
+
+def simulate_all(model, params, cond, period, window):
+    sim = model.simulator(params, cond, period, window)
+    out = sim.simulate([], np.zeros((1, 0)))
+    measured = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
+                             'chamber_b_pressure': cond['pb']})
+    return sim, measured, {k: v[0] for k, v in out.items()}
+
+
+def _fit_section(model, params_nom, params_cal, cond, period, window):
+    sim, meas, nominal = simulate_all(model, params_nom, cond, period, window)
+    _, _, calibrated = simulate_all(model, params_cal, cond, period, window)
+    return sim, meas, nominal, calibrated
+
+
+def cmd_fit(args) -> int:
+    t_start = time.perf_counter()
+    model = ident_model(args.model)
+    out = _prepare_out(args.out)
+    params = model.load_params(args.params)
+    say(f'reading {args.recording}')
+    uni = load_uniform(args.recording, args.map, model)
+    if not 0.0 <= args.validation_fraction < 0.9:
+        raise UserError('--validation-fraction must be in [0, 0.9)')
+    est, val = uni.split(1.0 - args.validation_fraction) if args.validation_fraction > 0 \
+        else (uni, None)
+    if len(est.t) < 2000:
+        raise UserError(f'the record is too short: {len(est.t)} samples for estimation '
+                        f'({est.t[-1] if len(est.t) else 0:.2f} s); record at least 10 s of '
+                        'periodic valve inputs')
+    say(f'{len(uni.t)} samples at {1 / uni.period:.0f} Hz; conditioning ({args.smoother})')
+    cond = model.condition(est, params, args.smoother)
+    period = est.period
+    if args.method == 'paper':
+        if not hasattr(model, 'procedure'):
+            raise UserError(f'model {model.name} has no paper procedure; use --method output-error')
+        cal = model.procedure(params, cond, period, say)
+        new_params = cal.params
+        parameters = {k: e.as_dict() for k, e in cal.estimates.items()}
+        extra = {'steps': cal.steps}
+    else:
+        from hydro_identification.output_error import OutputErrorProblem
+        names = args.parameters.split(',') if args.parameters else list(model.oe_defaults)
+        bounds = []
+        for n in names:
+            try:
+                nom = model.param_value(params, n)
+            except KeyError:
+                raise UserError(f'model {model.name} has no parameter {n!r}') from None
+            lo_f, hi_f = model.oe_defaults.get(n, (0.2, 5.0))
+            lo, hi = sorted((lo_f * nom, hi_f * nom))
+            bounds.append((lo, hi if hi > lo else lo + 1.0))
+        sim = model.simulator(params, cond, period, args.window)
+        meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
+                             'chamber_b_pressure': cond['pb']})
+        prob = OutputErrorProblem(sim, names, bounds, meas, progress=say)
+        res = prob.fit(np.array([model.param_value(params, n) for n in names]),
+                       popsize=args.popsize, maxiter=args.generations, seed=args.seed)
+        new_params = model.with_values(params, res.values())
+        parameters = res.as_dict()['parameters']
+        extra = {'output_error': {k: v for k, v in res.as_dict().items() if k != 'parameters'}}
+    say('simulating nominal and calibrated models')
+    fits = {}
+    plots = []
+    for label, part in (('estimation', est), ('validation', val)):
+        if part is None or len(part.t) < 100:
+            continue
+        c = cond if part is est else model.condition(part, params, args.smoother)
+        sim, meas, nominal, calibrated = _fit_section(model, params, new_params, c, period,
+                                                      args.window)
+        fits[label] = {'nominal': rep.fit_metrics(meas, nominal),
+                       'calibrated': rep.fit_metrics(meas, calibrated)}
+        t = part.t[sim.used]
+        plots.append(rep.plot_signals(out, f'{label}.png', t, meas,
+                                      {'nominal': nominal, 'calibrated': calibrated},
+                                      model.units, f'{model.name}: {label} data'))
+    flags = [f'{k}: {v["note"]}' for k, v in parameters.items() if not v.get('identifiable', True)]
+    header = (f'# Calibrated by hydro-identify fit ({args.method}) from {args.recording}\n'
+              f'# on {datetime.now():%Y-%m-%d %H:%M}; nominal file: {args.params or "packaged"}.')
+    model.write_params(new_params, out / 'params.yaml', header)
+    report = {'model': model.name, 'recording': str(args.recording), 'method': args.method,
+              'params_file': 'params.yaml', 'nominal_params': str(args.params or 'packaged'),
+              'parameters': parameters, 'not_identifiable': flags, 'fit': fits,
+              'window_s': args.window, 'smoother': args.smoother,
+              'data_quality': uni.quality, 'samples': len(uni.t), 'period_s': uni.period,
+              'plots': plots, 'wall_time_s': time.perf_counter() - t_start, **extra}
+    rep.write_report(out, report, fit_markdown(report))
+    say(f'done in {report["wall_time_s"]:.1f} s: {out / "params.yaml"}')
+    for label, f in fits.items():
+        say(f'{label}: ' + ', '.join(f'{k} {v["fit_percent"]:.1f} %' for k, v in
+                                      f['calibrated'].items()))
+    return EXIT_OK
+
+
+def fit_markdown(r: dict) -> str:
+    lines = [f"# Calibration of {r['model']}", '',
+             f"Recording `{r['recording']}`, method `{r['method']}`, {r['samples']} samples at "
+             f"{1 / r['period_s']:.0f} Hz, simulation windows of {r['window_s']} s started from "
+             f"the measured state, smoother `{r['smoother']}`. Wall time {r['wall_time_s']:.1f} s.",
+             '', '## Parameters', '',
+             '| parameter | estimate | std. error | 95 % interval | nominal | identifiable |',
+             '|---|---|---|---|---|---|']
+    for k, v in r['parameters'].items():
+        nominal = v.get('nominal', v.get('initial'))
+        lines.append(f"| {k} | {v['value']:.5g} | {v['std_error']:.3g} | "
+                     f"[{v['ci95'][0]:.4g}, {v['ci95'][1]:.4g}] | {nominal:.5g} | "
+                     f"{'yes' if v.get('identifiable', True) else 'no'} |")
+    if r['not_identifiable']:
+        lines += ['', '## Not identifiable from these data', '']
+        lines += [f'- {f}' for f in r['not_identifiable']]
+    lines += ['', '## Fit (simulation error, fit % = 100 (1 - NRMSE))', '']
+    rows = {f'{part} / {m}': v for part, f in r['fit'].items() for m, v in f.items()}
+    lines += rep.metrics_table(rows)
+    lines += ['', '## Data quality', '']
+    for sig, q in r['data_quality'].items():
+        lines.append(f'- {sig}: ' + ', '.join(f'{k} {v}' for k, v in q.items()))
+    lines += ['', '## Plots', ''] + [f'![{p}]({p})' for p in r['plots']]
+    return '\n'.join(lines) + '\n'
+
+
+def cmd_validate(args) -> int:
+    model = ident_model(args.model)
+    out = _prepare_out(args.out)
+    params = model.load_params(args.params)
+    say(f'reading {args.recording}')
+    uni = load_uniform(args.recording, args.map, model)
+    cond = model.condition(uni, params, args.smoother)
+    sim, meas, simulated = simulate_all(model, params, cond, uni.period, args.window)
+    metrics = rep.fit_metrics(meas, simulated)
+    plot = rep.plot_signals(out, 'validation.png', uni.t[sim.used], meas,
+                            {'model': simulated}, model.units, f'{model.name}: validation')
+    report = {'model': model.name, 'recording': str(args.recording),
+              'params_file': str(args.params), 'fit': metrics, 'window_s': args.window,
+              'data_quality': uni.quality, 'samples': len(uni.t), 'plots': [plot]}
+    md = [f"# Validation of {model.name}", '', f"Recording `{args.recording}`, parameters "
+          f"`{args.params}`, windows of {args.window} s.", '']
+    md += rep.metrics_table({'validation': metrics}) + ['', f'![{plot}]({plot})']
+    rep.write_report(out, report, '\n'.join(md) + '\n')
+    say('validation: ' + ', '.join(f'{k} {v["fit_percent"]:.1f} %' for k, v in metrics.items()))
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog='hydro-identify', description=__doc__.split('\n\n')[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split('\n\n', 1)[1])
+    sub = ap.add_subparsers(dest='command', required=True)
+
+    def common(p):
+        p.add_argument('--recording', type=Path, required=True,
+                       help='rosbag2 directory or .mcap file')
+        p.add_argument('--map', type=Path, default=None,
+                       help='topic map YAML (which topic/field is which signal); our own '
+                            'recordings need none')
+        p.add_argument('--model', required=True, choices=sorted(MODELS), help='model id')
+        p.add_argument('--params', type=Path, default=None,
+                       help='parameter file (fit: the nominal start; validate: the one to test)')
+        p.add_argument('--out', type=Path, required=True, help='output folder (new or empty)')
+        p.add_argument('--window', type=float, default=2.0,
+                       help='simulation window, s: each window starts from the measured state '
+                            '(default 2; 0 = the whole record)')
+        p.add_argument('--smoother', choices=('rts', 'savgol'), default='rts',
+                       help='velocity/acceleration from position: Kalman RTS smoother '
+                            '(default) or Savitzky-Golay')
+    f = sub.add_parser('fit', help='calibrate parameters from a recording')
+    common(f)
+    f.add_argument('--method', choices=('paper', 'output-error'), default='paper',
+                   help="paper: the model's own procedure (crane: seed 000 Sect. 4.1); "
+                        'output-error: generic simulation-error fit of --parameters')
+    f.add_argument('--parameters', default='',
+                   help='output-error: comma-separated parameter names (default: the model\'s '
+                        'usual set)')
+    f.add_argument('--validation-fraction', type=float, default=0.3,
+                   help='last part of the record kept for validation (default 0.3)')
+    f.add_argument('--popsize', type=int, default=10, help='output-error population factor')
+    f.add_argument('--generations', type=int, default=20, help='output-error generations')
+    f.add_argument('--seed', type=int, default=0)
+    f.set_defaults(func=cmd_fit)
+    v = sub.add_parser('validate', help='compare a parameter file with another recording')
+    common(v)
+    v.set_defaults(func=cmd_validate)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, 'window', None) == 0:
+        args.window = None
+    from hydro_identification.crane_procedure import NotExcitingError
+    from hydro_identification.errors import RecordingError
+    from hydro_plants.paramfile import ParameterError
+    user_errors = (UserError, RecordingError, ParameterError, KeyError, FileNotFoundError)
+    try:
+        from hydro_identification import errors as _e
+        user_errors += tuple(getattr(_e, n) for n in dir(_e)
+                             if isinstance(getattr(_e, n), type)
+                             and issubclass(getattr(_e, n), Exception))
+    except ImportError:
+        pass
+    try:
+        return args.func(args)
+    except NotExcitingError as exc:
+        print(f'hydro-identify: data not exciting enough: {exc}', file=sys.stderr)
+        return EXIT_NOT_EXCITING
+    except user_errors as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f'hydro-identify: error: {msg}', file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == '__main__':
+    sys.exit(main())
