@@ -29,6 +29,7 @@ class MachineInterface:
     command_units: tuple[str, ...]
     torque_frames: tuple[str, ...] = field(default=())  # joints whose torque is published
     control_pressures: tuple[str, ...] = field(default=())  # what controllers subscribe to
+    control_rate: float = 1000.0      # Hz, the nodes' default control rate for this machine
 
     # --- topic names -------------------------------------------------------------------
     @property
@@ -86,7 +87,19 @@ CRANE = MachineInterface(
     control_pressures=('chamber_a', 'chamber_b'),
 )
 
-MACHINES: dict[str, MachineInterface] = {CRANE.machine: CRANE}
+# Pneumatic rodless cylinder (seed 001, Ning & Bone): slide position in m, chamber pressures
+# absolute, the valve command u in V (+-2.5 V as the paper's u, amplified to 0-10 V on the rig),
+# 500 Hz as on the rig.
+PNEUMATIC = MachineInterface(
+    machine='pneumatic_cylinder', namespace='/pneumatic',
+    joints=('slide',), joint_units=('m',),
+    pressures=('chamber_a', 'chamber_b'),
+    commands=('valve',), command_units=('V (-2.5..2.5)',),
+    control_pressures=('chamber_a', 'chamber_b'),
+    control_rate=500.0,
+)
+
+MACHINES: dict[str, MachineInterface] = {CRANE.machine: CRANE, PNEUMATIC.machine: PNEUMATIC}
 
 
 def machine_interface(machine: str) -> MachineInterface:
@@ -95,6 +108,13 @@ def machine_interface(machine: str) -> MachineInterface:
         return MACHINES[machine]
     except KeyError:
         raise KeyError(f'unknown machine {machine!r}; known: {sorted(MACHINES)}') from None
+
+
+def default_control_rate(machine: str) -> float:
+    """The nodes' default control rate of ``machine`` (Hz): 1000 for unknown ids, so the
+    adapter, not this lookup, reports the unknown machine."""
+    mi = MACHINES.get(machine)
+    return mi.control_rate if mi is not None else 1000.0
 
 
 TYPES = {

@@ -13,7 +13,8 @@ from hydro_msgs_py.interfaces import MachineInterface, machine_interface
 
 from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
 from hydro_plants.loads import make_load
-from hydro_plants.sensors import CraneSensors
+from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
+from hydro_plants.sensors import CraneSensors, PneumaticSensors
 
 
 class CraneAdapter:
@@ -53,10 +54,58 @@ class CraneAdapter:
         return bool(np.all(np.isfinite(self.model.states)))
 
 
-ADAPTERS = {'forestry_crane': CraneAdapter}
+class PneumaticAdapter:
+    """Pneumatic rodless cylinder (seed 001) behind the plant node.
+
+    The command is the valve voltage u (V, +-2.5); ``effort`` is the piston force
+    pa Aa - pb Ab (N); the external load's value is a force along the slide (N). When the
+    parameter file sets ``friction.test_to_test_std``, the run's friction factor is drawn from
+    ``seed`` (one "test" of the paper's repetitions); ``seed`` also seeds the pressure noise.
+    """
+
+    machine = 'pneumatic_cylinder'
+    neutral = 0.0
+
+    def __init__(self, params_file: str | None, preset: str | None, control_period: float,
+                 seed: int, load: Any = None, sensor_noise: bool = True, params: Any = None):
+        self.interface: MachineInterface = machine_interface(self.machine)
+        base = params if params is not None else load_pneumatic_params(params_file or None,
+                                                                       preset or None)
+        self.params = base.with_friction_factor(seed)
+        self.model = PneumaticCylinder(self.params, control_period=control_period)
+        umax = self.params.command_range
+        self.command_range = (-umax, umax)
+        self.sensors = PneumaticSensors.from_params(self.params, seed=seed, noise=sensor_noise)
+        self.load = make_load(load)
+        self.model.reset()
+
+    def reset(self, position: float) -> None:
+        """At rest at ``position`` (m), held by the valve (in-process runs start here)."""
+        self.model.reset(position)
+
+    def measure(self, stamp_ns: int) -> Measurement:
+        y, pressures = self.sensors.measure(self.model.states[0])
+        return Measurement(stamp_ns=stamp_ns, position=[y], velocity=[],
+                           effort=[self.model.piston_force()], pressures=pressures)
+
+    def step(self, t: float, command: list[float]) -> None:
+        f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
+        self.model.step_one(command[0], f)
+
+    def true_state(self) -> dict[str, float]:
+        s = self.model.states[0]
+        return {'position': float(s[0]), 'velocity': float(s[1]),
+                'chamber_a_pressure': float(s[2]), 'chamber_b_pressure': float(s[3])}
+
+    def finite(self) -> bool:
+        import numpy as np
+        return bool(np.all(np.isfinite(self.model.states)))
 
 
-def make_adapter(machine: str, **kwargs) -> CraneAdapter:
+ADAPTERS = {'forestry_crane': CraneAdapter, 'pneumatic_cylinder': PneumaticAdapter}
+
+
+def make_adapter(machine: str, **kwargs) -> CraneAdapter | PneumaticAdapter:
     if machine not in ADAPTERS:
         raise ValueError(f'unknown machine {machine!r}; known: {sorted(ADAPTERS)}')
     return ADAPTERS[machine](**kwargs)

@@ -1,0 +1,78 @@
+# Pneumatic rodless cylinder servo (Festo DGPL-25-600 + MPYE-5-1/8 open-centre valve) --
+# plant parameters. Source: Ning & Bone, "Experimental comparison of position tracking control
+# algorithms for pneumatic cylinder actuators", IEEE/ASME Trans. Mechatronics (seed 001), and
+# its digest MODELS.md section B. Tags: [S] stated in the paper, [R] reconstructed (the paper's
+# own valve functions, its ref. [8], were not available), [A] assumed, with the reason.
+# Units SI; pressures ABSOLUTE (Pa) unless named gauge.
+model: pneumatic_cylinder
+
+configuration:
+  payload: 5.8            # kg, nominal payload [S]
+  orientation: horizontal # horizontal: F_l = 0; vertical: F_l = -M g (gravity towards -y) [S]
+
+presets:
+  # The paper's six test conditions (Tables I-VI) [S]
+  nominal: {payload: 5.8, orientation: horizontal}
+  horizontal_5.8kg: {payload: 5.8, orientation: horizontal}     # Table I
+  horizontal_10.8kg: {payload: 10.8, orientation: horizontal}   # Table II
+  horizontal_1.9kg: {payload: 1.9, orientation: horizontal}     # Table III
+  vertical_5.8kg: {payload: 5.8, orientation: vertical}         # Table IV
+  vertical_10.8kg: {payload: 10.8, orientation: vertical}       # Table V
+  vertical_1.9kg: {payload: 1.9, orientation: vertical}         # Table VI
+
+gravity: 9.81             # m/s^2
+
+cylinder:
+  bore: 0.025             # m, 25 mm bore -> Aa = Ab = 4.909e-4 m^2 (rodless) [S]
+  stroke: 0.6             # m, 600 mm; y = 0 at mid-stroke, end stops at +-0.3 m [S]/[A origin]
+  dead_length_a: 0.02     # m, dead volume of chamber A over the piston area: ya0 = 0.32 m [A]
+  dead_length_b: 0.02     # m, the same for chamber B: yb0 = 0.32 m [A]
+  carriage_mass: 0.7      # kg, slide table + piston: M = payload + 0.7 (6.5 kg nominal) [A]
+  end_stop_stiffness: 1.0e6  # N/m, stroke-end contact (1 mm per kN) [A]
+  end_stop_damping: 2.0e3    # N s/m, about critical for 2.6 kg [A]
+
+gas:
+  heat_ratio: 1.4         # K of eqs. (3)-(4) [S]
+  gas_constant: 287.0     # J/(kg K) [S]
+  temperature: 293.0      # K, air (and chamber) temperature [S]
+  atmosphere: 101325.0    # Pa abs, exhaust pressure [S: standard atmosphere]
+  supply_gauge: 0.65e6    # Pa gauge, "regulated to 0.65 MPa" [S]; read as gauge -> 0.751 MPa abs [A]
+  pressure_floor: 1.0e3   # Pa abs, numerical floor of the chamber pressures [A]
+
+valve:
+  # ISO 6358 sonic-conductance form with an open-centre underlap, MODELS.md (B8)-(B9) [R];
+  # the paper's fitted functions (its ref. [8]) are not available. The values are chosen for a
+  # ~700 L/min (ANR) valve like the MPYE-5-1/8 and give, through (B11), n0 = 889, d1 = 386,
+  # d2 = 12.9 against the paper's 926.8 / 405.8 / 17.27 (null pressure 0.569 MPa abs) [A].
+  command_range: 2.5      # V, |u| of a fully open spool (u = +-2.5 V -> 0..10 V) [S]
+  max_conductance: 1.5e-8 # m^3/(s Pa), Cmax of each metering edge [A]
+  underlap: 0.03          # xi0, open-centre underlap (fraction of spool stroke) [A]
+  critical_ratio: 0.30    # b, critical pressure ratio [A]
+  reference_density: 1.185    # kg/m^3, rho0 at ISO 8778 reference conditions [A]
+  reference_temperature: 293.0  # K, T0 [A]
+  laminar_ratio: 0.995    # above this pressure ratio phi falls linearly to 0 (finite slope) [A]
+
+friction:
+  # Eq. (6) with Karnopp band; experimentally determined for 5.8 kg, horizontal [S]
+  static: 83.0            # N, Fsf, stick-slip (break-away) force [S]
+  coulomb: 34.0           # N, Fcf [S]
+  viscous: 78.0           # N s/m, Cvf [S]
+  stick_velocity: 1.0e-4  # m/s, Karnopp band: |y'| below counts as rest [A]
+  # The paper found the linear slide's friction lower when vertical (Sect. V-B) but gives no
+  # number: all three terms are scaled by this factor in the vertical orientation [A].
+  vertical_scale: 0.6
+  # Relative std of a per-run friction factor drawn from the plant's seed (the paper's
+  # explanation of its test-to-test spread). 0 = the nominal friction every run; the Tables
+  # I-VI scenario sets it (see scenarios/pneumatic_tables.py).
+  test_to_test_std: 0.0
+
+sensors:
+  encoder_resolution: 1.0e-5   # m, 0.01 mm linear incremental encoder (quantised) [S]
+  pressure_noise_std: 1.0e3    # Pa, Omega PX139-100D4V white noise (low-cost sensor) [A]
+  pressure_range: [101325.0, 790801.0]  # Pa abs: 0-100 psi gauge [S: model 100D]
+
+initial:
+  position: 0.0           # m, mid-stroke
+
+simulation:
+  substeps: 10            # RK4 substeps per control period (0.2 ms at 500 Hz)

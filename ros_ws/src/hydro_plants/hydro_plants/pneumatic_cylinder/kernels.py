@@ -1,0 +1,186 @@
+"""Numerical core of the pneumatic rodless cylinder: right-hand side and RK4 integration.
+
+Ning & Bone, "Experimental comparison of position tracking control algorithms for pneumatic
+cylinder actuators", IEEE/ASME Trans. Mechatronics (seed 001); equation numbers are the
+paper's, MODELS.md section B in brackets:
+
+* mass flows (1)-(2) [B1]: ma' = fa(u, pa), mb' = fb(u, pb), the valve of :mod:`.valve`;
+* chamber energy equations (3)-(4) [B2]-[B3], solved for the pressure rates (14)-(15) [B7]:
+  pa' = [k R T fa - k pa Aa y'] / [Aa (ya0 + y)],
+  pb' = [k R T fb + k pb Ab y'] / [Ab (yb0 - y)];
+* piston force (5) [B4]: Fp = pa Aa - pb Ab + F_l (+ external load + end-stop contact here);
+* friction (6) [B5] with the printed second case corrected (|Fp| > Fsf, MODELS.md B7 note i):
+  stuck (y' = 0): Fr = Fp while |Fp| <= Fsf, Fr = Fsf sgn Fp beyond (break-away);
+  sliding: Fr = Fcf sgn y' + Cvf y';
+* motion (7) [B6]: M y'' = Fp - Fr.
+
+Stick-slip is integrated with a Karnopp band: |y'| < ``stick_velocity`` counts as y' = 0 in
+(6), and after each substep a slide whose velocity entered the band or changed sign while
+|Fp| <= Fsf is stuck (y' set to 0 exactly), so a stuck slide does not creep. End stops are
+one-sided spring-dampers at y = +-stroke/2; chamber volumes are floored at 10 % of the dead
+volume and pressures at ``pressure_floor`` (projection after each substep).
+
+State ``[y, y', pa, pb]`` (m, m/s, Pa abs, Pa abs); input u in V (+-2.5); external force
+``f_ext`` in N along +y. Parameter vector in ``params.VECTOR_FIELDS`` order. Every function is
+the single implementation used by the plant node, in-process simulations, identification and
+the controllers' model terms.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from hydro_plants.pneumatic_cylinder.valve import chamber_flow
+
+# parameter indices (must match params.VECTOR_FIELDS)
+AA, AB, YA0, YB0, HALF = 0, 1, 2, 3, 4
+MASS, FL = 5, 6
+FSF, FCF, CVF, VSTICK = 7, 8, 9, 10
+KAPPA, RGAS, TEMP = 11, 12, 13
+PS, PATM, UMAX = 14, 15, 16
+CMAX, XI0, BCR, RHO0, TSQ, RLAM = 17, 18, 19, 20, 21, 22
+KSTOP, CSTOP, PMIN = 23, 24, 25
+N_PARAMS = 26
+N_STATES = 4
+
+
+@njit(cache=True)
+def valve_flows(u, pa, pb, p):
+    """(fa(u, pa), fb(u, pb)) of eqs. (1)-(2), kg/s, from the valve model (B8)-(B9)."""
+    fa = chamber_flow(u, pa, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
+                      p[TSQ], p[RLAM])
+    fb = chamber_flow(-u, pb, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
+                      p[TSQ], p[RLAM])
+    return fa, fb
+
+
+@njit(cache=True)
+def end_stop_force(y, yd, p):
+    """One-sided spring-damper contact force (N) at the stroke ends y = +-stroke/2."""
+    over = y - p[HALF]
+    if over > 0.0:
+        return -p[KSTOP] * over - (p[CSTOP] * yd if yd > 0.0 else 0.0)
+    under = y + p[HALF]
+    if under < 0.0:
+        return -p[KSTOP] * under - (p[CSTOP] * yd if yd < 0.0 else 0.0)
+    return 0.0
+
+
+@njit(cache=True)
+def piston_force(state, f_ext, p):
+    """Fp of eq. (5) plus the external load and the end-stop contact, N."""
+    return (state[2] * p[AA] - state[3] * p[AB] + p[FL] + f_ext
+            + end_stop_force(state[0], state[1], p))
+
+
+@njit(cache=True)
+def friction_force(yd, fp, p):
+    """Fr of eq. (6) (corrected), Karnopp band |y'| < stick_velocity counted as rest."""
+    if abs(yd) < p[VSTICK]:
+        if abs(fp) <= p[FSF]:
+            return fp
+        return p[FSF] if fp > 0.0 else -p[FSF]
+    if yd > 0.0:
+        return p[FCF] + p[CVF] * yd
+    return -p[FCF] + p[CVF] * yd
+
+
+@njit(cache=True)
+def chamber_lengths(y, p):
+    """(ya0 + y, yb0 - y), m, floored at 10 % of the dead lengths."""
+    la = p[YA0] + y
+    lb = p[YB0] - y
+    amin = 0.1 * (p[YA0] - p[HALF])
+    bmin = 0.1 * (p[YB0] - p[HALF])
+    return (la if la > amin else amin), (lb if lb > bmin else bmin)
+
+
+@njit(cache=True)
+def rhs(state, u, f_ext, p, out):
+    """Time derivative of ``state`` = [y, y', pa, pb] into ``out`` (eqs. (1)-(7))."""
+    y = state[0]
+    yd = state[1]
+    pa = state[2]
+    pb = state[3]
+    fp = piston_force(state, f_ext, p)
+    fr = friction_force(yd, fp, p)
+    fa, fb = valve_flows(u, pa, pb, p)
+    la, lb = chamber_lengths(y, p)
+    k = p[KAPPA]
+    krt = k * p[RGAS] * p[TEMP]
+    out[0] = yd
+    out[1] = (fp - fr) / p[MASS]
+    out[2] = (krt * fa - k * pa * p[AA] * yd) / (p[AA] * la)
+    out[3] = (krt * fb + k * pb * p[AB] * yd) / (p[AB] * lb)
+
+
+@njit(cache=True)
+def _project(state, v_before, f_ext, p):
+    """Pressure floor, and stick: a slide whose velocity entered the Karnopp band or changed
+    sign during the substep stops if the force cannot break it away (|Fp| <= Fsf)."""
+    if state[2] < p[PMIN]:
+        state[2] = p[PMIN]
+    if state[3] < p[PMIN]:
+        state[3] = p[PMIN]
+    v = state[1]
+    if v != 0.0 and (abs(v) < p[VSTICK] or v * v_before < 0.0):
+        if abs(piston_force(state, f_ext, p)) <= p[FSF]:
+            state[1] = 0.0
+
+
+@njit(cache=True)
+def rk4_period(state, u, f_ext, p, dt, nsub):
+    """Advance ``state`` in place over one control period dt with nsub RK4 substeps; the valve
+    command and the external force are held (zero-order hold) over the period."""
+    h = dt / nsub
+    k1 = np.empty(N_STATES)
+    k2 = np.empty(N_STATES)
+    k3 = np.empty(N_STATES)
+    k4 = np.empty(N_STATES)
+    tmp = np.empty(N_STATES)
+    for _ in range(nsub):
+        v_before = state[1]
+        rhs(state, u, f_ext, p, k1)
+        for i in range(N_STATES):
+            tmp[i] = state[i] + 0.5 * h * k1[i]
+        rhs(tmp, u, f_ext, p, k2)
+        for i in range(N_STATES):
+            tmp[i] = state[i] + 0.5 * h * k2[i]
+        rhs(tmp, u, f_ext, p, k3)
+        for i in range(N_STATES):
+            tmp[i] = state[i] + h * k3[i]
+        rhs(tmp, u, f_ext, p, k4)
+        for i in range(N_STATES):
+            state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        _project(state, v_before, f_ext, p)
+
+
+@njit(cache=True)
+def step_batch(states, u, f_ext, params, dt, nsub):
+    """One control period for a batch: states (B, 4) in place, u (B,) V, f_ext (B,) N,
+    params (B, N_PARAMS)."""
+    for b in range(states.shape[0]):
+        rk4_period(states[b], u[b], f_ext[b], params[b], dt, nsub)
+
+
+@njit(cache=True)
+def simulate_batch(x0, u, f_ext, params, dt, nsub):
+    """Simulate B trajectories over N periods: x0 (B, 4), u (B, N) V (clipped to the command
+    range), f_ext (B, N) N, params (B, N_PARAMS) -> states (B, N + 1, 4), states[:, k] at the
+    start of period k."""
+    nb = x0.shape[0]
+    n = u.shape[1]
+    out = np.empty((nb, n + 1, N_STATES))
+    for b in range(nb):
+        s = x0[b].copy()
+        out[b, 0] = s
+        umax = params[b, UMAX]
+        for k in range(n):
+            uk = u[b, k]
+            if uk > umax:
+                uk = umax
+            elif uk < -umax:
+                uk = -umax
+            rk4_period(s, uk, f_ext[b, k], params[b], dt, nsub)
+            out[b, k + 1] = s
+    return out

@@ -1,0 +1,217 @@
+"""Flow functions of the proportional open-centre valve (Festo MPYE-5-1/8) and their tables.
+
+Ning & Bone, "Experimental comparison of position tracking control algorithms for pneumatic
+cylinder actuators", IEEE/ASME Trans. Mechatronics (seed 001), eqs. (1)-(2): the mass flows
+into the chambers are ``ma' = fa(u, pa)`` and ``mb' = fb(u, pb)``. The paper's own functions
+(its ref. [8]) could not be consulted; the paper only says that the standard nozzle formula did
+not fit this valve. Used here instead, as MODELS.md section B2 reconstructs it [R]:
+
+* (B8) ISO 6358 sonic-conductance form of one metering edge, from upstream ``pu`` to
+  downstream ``pd`` with sonic conductance ``C`` (m^3/(s Pa)) and critical pressure ratio
+  ``b``::
+
+      m' = C pu rho0 sqrt(T0 / T) phi(pd / pu),
+      phi(r) = 1 (r <= b),  sqrt(1 - ((r - b) / (1 - b))^2) (b < r < 1),  0 (r >= 1),
+
+  sign reversed when ``pd > pu``. Regularisation (ours, not in ISO 6358-1:1989): above
+  ``r_lam`` (0.995) phi falls linearly to 0 at r = 1 -- the laminar end region of the 2013
+  revision -- so that the flow has a finite slope at zero pressure drop and an explicit
+  integrator stays stable when a chamber reaches supply or atmosphere.
+* (B9) open-centre spool with underlap ``xi0``: normalised spool ``xi = u / 2.5 V`` (the
+  paper's u is +-2.5 V, amplified to 0-10 V), supply edge of chamber A
+  ``Cs(xi) = Cmax clip((xi + xi0) / (1 + xi0), 0, 1)``, exhaust edge
+  ``Ce(xi) = Cmax clip((xi0 - xi) / (1 + xi0), 0, 1)``;
+  ``fa = m'(Cs(xi); ps, pa) - m'(Ce(xi); pa, patm)`` and, mirrored,
+  ``fb = m'(Cs(-xi); ps, pb) - m'(Ce(-xi); pb, patm)``.
+
+MODELS.md B2 notes "replace by a fitted table f(u, p) when flow data exist": :class:`ValveTable`
+holds fa and fb on a (u, p) grid, interpolates them linearly and inverts U(u, y, pa, pb) of the
+paper's eq. (19) for u -- the offline lookup table of the paper's SMCN (Sect. IV-B). It is built
+from these functions (or from measured flows) once, offline.
+
+The scalar functions are numba-compiled (``NUMBA_DISABLE_JIT=1`` runs them as plain Python)
+and are the single implementation used by the plant kernels, the linearisation, the table and
+the identification tools.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def flow_function(r, bcr, r_lam):
+    """phi(r) of (B8) for the pressure ratio r = pd / pu in [0, 1], with the linear end region
+    above ``r_lam``."""
+    if r <= bcr:
+        return 1.0
+    if r >= 1.0:
+        return 0.0
+    if r > r_lam:
+        x = (r_lam - bcr) / (1.0 - bcr)
+        return math.sqrt(1.0 - x * x) * (1.0 - r) / (1.0 - r_lam)
+    x = (r - bcr) / (1.0 - bcr)
+    return math.sqrt(1.0 - x * x)
+
+
+@njit(cache=True)
+def edge_flow(c, p1, p2, rho0, temp_ratio_sqrt, bcr, r_lam):
+    """Mass flow (kg/s) from port 1 to port 2 through an edge of sonic conductance ``c``
+    (m^3/(s Pa)), (B8); negative when the flow goes from 2 to 1. ``temp_ratio_sqrt`` is
+    sqrt(T0 / T)."""
+    if c <= 0.0:
+        return 0.0
+    if p1 >= p2:
+        return c * p1 * rho0 * temp_ratio_sqrt * flow_function(p2 / p1, bcr, r_lam)
+    return -c * p2 * rho0 * temp_ratio_sqrt * flow_function(p1 / p2, bcr, r_lam)
+
+
+@njit(cache=True)
+def openings(xi, cmax, xi0):
+    """(supply, exhaust) sonic conductances of chamber A's edges at spool position xi (B9)."""
+    cs = (xi + xi0) / (1.0 + xi0)
+    ce = (xi0 - xi) / (1.0 + xi0)
+    cs = 0.0 if cs < 0.0 else (1.0 if cs > 1.0 else cs)
+    ce = 0.0 if ce < 0.0 else (1.0 if ce > 1.0 else ce)
+    return cmax * cs, cmax * ce
+
+
+@njit(cache=True)
+def chamber_flow(u, p, ps, patm, u_max, cmax, xi0, bcr, rho0, temp_ratio_sqrt, r_lam):
+    """Mass flow (kg/s) into a chamber at pressure ``p`` whose supply edge opens with positive
+    ``u`` (V): fa(u, pa) of (B9); fb(u, pb) = chamber_flow(-u, pb, ...)."""
+    xi = u / u_max
+    if xi > 1.0:
+        xi = 1.0
+    elif xi < -1.0:
+        xi = -1.0
+    cs, ce = openings(xi, cmax, xi0)
+    return (edge_flow(cs, ps, p, rho0, temp_ratio_sqrt, bcr, r_lam)
+            - edge_flow(ce, p, patm, rho0, temp_ratio_sqrt, bcr, r_lam))
+
+
+@dataclass(frozen=True)
+class ValveConstants:
+    """The constants of (B8)-(B9) for one valve and supply (SI, absolute pressures)."""
+
+    supply_pressure: float        # Pa abs, ps
+    atmosphere: float             # Pa abs, patm
+    command_range: float          # V, |u| of a fully open spool (2.5 V)
+    max_conductance: float        # m^3/(s Pa), Cmax
+    underlap: float               # xi0 (fraction of the spool stroke)
+    critical_ratio: float         # b
+    reference_density: float      # kg/m^3, rho0 (ISO 6358 reference)
+    reference_temperature: float  # K, T0
+    temperature: float            # K, upstream (chamber) temperature T
+    laminar_ratio: float          # r_lam
+
+    def fa(self, u: float, pa: float) -> float:
+        """Mass flow into chamber A (kg/s), (B9)."""
+        return chamber_flow(u, pa, self.supply_pressure, self.atmosphere, self.command_range,
+                            self.max_conductance, self.underlap, self.critical_ratio,
+                            self.reference_density,
+                            math.sqrt(self.reference_temperature / self.temperature),
+                            self.laminar_ratio)
+
+    def fb(self, u: float, pb: float) -> float:
+        """Mass flow into chamber B (kg/s), (B9) mirrored."""
+        return self.fa(-u, pb)
+
+    def null_pressure(self, u: float = 0.0, chamber: str = 'a') -> float:
+        """The blocked-chamber pressure where the chamber's net flow is zero at command u
+        (bisection between atmosphere and supply; the flow falls monotonically with p)."""
+        f = self.fa if chamber == 'a' else self.fb
+        lo, hi = self.atmosphere, self.supply_pressure
+        if f(u, lo) <= 0.0:
+            return lo
+        if f(u, hi) >= 0.0:
+            return hi
+        for _ in range(100):
+            mid = 0.5 * (lo + hi)
+            if f(u, mid) > 0.0:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+
+class ValveTable:
+    """fa and fb on a (u, p) grid, with linear interpolation and the inversion of (19).
+
+    Parameters
+    ----------
+    commands:
+        (Nu,) increasing valve commands, V.
+    pressures:
+        (Np,) increasing chamber pressures, Pa abs.
+    fa, fb:
+        (Nu, Np) mass flows into chambers A and B, kg/s.
+    """
+
+    def __init__(self, commands, pressures, fa, fb) -> None:
+        self.commands = np.ascontiguousarray(commands, dtype=np.float64)
+        self.pressures = np.ascontiguousarray(pressures, dtype=np.float64)
+        self.fa = np.ascontiguousarray(fa, dtype=np.float64)
+        self.fb = np.ascontiguousarray(fb, dtype=np.float64)
+        nu, npr = len(self.commands), len(self.pressures)
+        if self.fa.shape != (nu, npr) or self.fb.shape != (nu, npr):
+            raise ValueError(f'valve table: fa and fb must be ({nu}, {npr})')
+        if np.any(np.diff(self.commands) <= 0) or np.any(np.diff(self.pressures) <= 0):
+            raise ValueError('valve table: commands and pressures must be strictly increasing')
+        self._p0 = float(self.pressures[0])
+        self._dp = np.diff(self.pressures)
+
+    @classmethod
+    def from_valve(cls, valve: ValveConstants, command_points: int = 101,
+                   pressure_points: int = 121, p_low: float | None = None,
+                   p_high: float | None = None) -> 'ValveTable':
+        """Tabulate the flow functions of ``valve`` offline (the paper's table from (1)-(2))."""
+        u = np.linspace(-valve.command_range, valve.command_range, int(command_points))
+        # the spool's underlap edges, where the openings (B9) kink: with them on the grid the
+        # interpolation in u is exact for the piecewise-linear openings
+        edge = valve.underlap * valve.command_range
+        u = np.unique(np.concatenate([u, [-edge, edge]]))
+        lo = 0.8 * valve.atmosphere if p_low is None else p_low
+        hi = 1.1 * valve.supply_pressure if p_high is None else p_high
+        p = np.linspace(lo, hi, int(pressure_points))
+        fa = np.array([[valve.fa(ui, pj) for pj in p] for ui in u])
+        fb = np.array([[valve.fb(ui, pj) for pj in p] for ui in u])
+        return cls(u, p, fa, fb)
+
+    def _column(self, table: np.ndarray, p: float) -> np.ndarray:
+        """table[:, p] by linear interpolation in p (clamped to the grid)."""
+        ps = self.pressures
+        if p <= ps[0]:
+            return table[:, 0]
+        if p >= ps[-1]:
+            return table[:, -1]
+        j = int(np.searchsorted(ps, p)) - 1
+        w = (p - ps[j]) / self._dp[j]
+        return table[:, j] * (1.0 - w) + table[:, j + 1] * w
+
+    def flows(self, u: float, pa: float, pb: float) -> tuple[float, float]:
+        """(fa(u, pa), fb(u, pb)) by bilinear interpolation."""
+        return (float(np.interp(u, self.commands, self._column(self.fa, pa))),
+                float(np.interp(u, self.commands, self._column(self.fb, pb))))
+
+    def force_rate_curve(self, pa: float, pb: float, length_a: float, length_b: float,
+                         krt: float) -> np.ndarray:
+        """U(u_i, y, pa, pb) of (19) on the command grid, N/s:
+        kRT fa(u, pa) / (ya0 + y) - kRT fb(u, pb) / (yb0 - y)."""
+        return krt * (self._column(self.fa, pa) / length_a - self._column(self.fb, pb) / length_b)
+
+    def solve_command(self, target: float, pa: float, pb: float, length_a: float,
+                      length_b: float, krt: float) -> float:
+        """u with U(u, y, pa, pb) = ``target`` (N/s) by linear interpolation in the table
+        (the paper's SMCN, Sect. IV-B); clamped to the command range when the target is out of
+        reach. U rises with u wherever the chambers stay between atmosphere and supply; the
+        curve is made non-decreasing before it is inverted."""
+        curve = np.maximum.accumulate(self.force_rate_curve(pa, pb, length_a, length_b, krt))
+        return float(np.interp(target, curve, self.commands))
+
+
+__all__ = ['flow_function', 'edge_flow', 'openings', 'chamber_flow', 'ValveConstants',
+           'ValveTable']
