@@ -33,7 +33,7 @@ from trajectory_msgs.msg import JointTrajectory
 from hydro_msgs_py import convert, qos
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement
-from hydro_msgs_py.interfaces import machine_interface
+from hydro_msgs_py.interfaces import default_control_rate, machine_interface
 from hydro_controllers.excitation import EXPERIMENTS, make_experiment
 from hydro_controllers.registry import make_controller
 
@@ -48,7 +48,7 @@ class ControllerNode(Node):
         self.family = P('family', 'smc1_sd').value
         params_file = P('params_file', '').value
         self.mode = P('mode', 'lockstep').value
-        rate = float(P('control_rate', 1000.0).value)
+        rate = float(P('control_rate', default_control_rate(self.machine)).value)
         self.controller_id = P('controller_id', '').value or self.family
         self.activate_at = float(P('activate_at', -1.0).value)
         self.warmup = int(P('warmup_periods', 0).value)

@@ -28,7 +28,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from hydro_msgs_py import convert, qos
 from hydro_msgs_py.spin import LeanSpinner
-from hydro_msgs_py.interfaces import machine_interface
+from hydro_msgs_py.interfaces import default_control_rate, machine_interface
 from hydro_controllers.trajectories import default_trajectory, make_trajectory
 
 NS = 1_000_000_000
@@ -54,7 +54,7 @@ class ReferenceNode(Node):
         P = self.declare_parameter
         self.machine = P('machine', 'forestry_crane').value
         self.mode = P('mode', 'lockstep').value
-        rate = float(P('control_rate', 1000.0).value)
+        rate = float(P('control_rate', default_control_rate(self.machine)).value)
         self.min_subs = int(P('min_subscribers', 1).value)
         spec = load_trajectory_spec(P('trajectory', '').value)
         self.traj = default_trajectory(self.machine) if spec is None else make_trajectory(spec)

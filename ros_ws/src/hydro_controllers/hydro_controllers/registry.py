@@ -40,8 +40,11 @@ from hydro_controllers.smc import (FirstOrderSmc, NominalCraneModel, SmcLimits,
                                    StateDependentFirstOrderSmc,
                                    StateDependentSuperTwistingSmc, SuperTwistingSmc)
 
-MACHINES = ('forestry_crane',)
-FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
+MACHINES = ('forestry_crane', 'pneumatic_cylinder')
+FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')   # the crane's
+# families per machine; the pneumatic cylinder's are SMCL / SMCN of seed 001
+# (hydro_controllers.pneumatic_smc, params/pneumatic_cylinder_<family>.yaml)
+FAMILIES_BY_MACHINE = {'forestry_crane': FAMILIES, 'pneumatic_cylinder': ('smcl', 'smcn')}
 
 # gains per family: name -> (default or None if required, lower bound, strict)
 _POS = (0.0, True)     # > 0
@@ -73,7 +76,7 @@ def packaged_params_file(family: str, machine: str = 'forestry_crane') -> Path:
     Parameters
     ----------
     family:
-        One of :data:`FAMILIES`.
+        One of the families of ``machine`` (:data:`FAMILIES_BY_MACHINE`).
     machine:
         One of :data:`MACHINES`.
 
@@ -88,9 +91,9 @@ def packaged_params_file(family: str, machine: str = 'forestry_crane') -> Path:
 def _check_names(family: str, machine: str) -> None:
     if machine not in MACHINES:
         raise ValueError(f'unknown machine {machine!r}; known machines: {", ".join(MACHINES)}')
-    if family not in FAMILIES:
+    if family not in FAMILIES_BY_MACHINE[machine]:
         raise ValueError(f'unknown controller family {family!r}; known families for '
-                         f'{machine}: {", ".join(FAMILIES)}')
+                         f'{machine}: {", ".join(FAMILIES_BY_MACHINE[machine])}')
 
 
 def _numbers(section: Any, spec: dict, where: str, errors: list[str],
@@ -147,7 +150,7 @@ def load_controller_config(family: str, params_file: str | Path | None = None,
     Parameters
     ----------
     family:
-        One of :data:`FAMILIES`.
+        One of the families of ``machine`` (:data:`FAMILIES_BY_MACHINE`).
     params_file:
         YAML file; None: the packaged one for ``family``.
     machine:
@@ -171,6 +174,9 @@ def load_controller_config(family: str, params_file: str | Path | None = None,
     """
     _check_names(family, machine)
     path = packaged_params_file(family, machine) if params_file is None else Path(params_file)
+    if machine == 'pneumatic_cylinder':
+        from hydro_controllers import pneumatic_smc
+        return pneumatic_smc.load_config(family, path, overrides)
     if not path.is_file():
         raise ValueError(f'controller parameter file {path} does not exist')
     try:
@@ -248,7 +254,7 @@ def make_controller(family: str, params_file: str | Path | None = None,
     Parameters
     ----------
     family:
-        One of :data:`FAMILIES`.
+        One of the families of ``machine`` (:data:`FAMILIES_BY_MACHINE`).
     params_file:
         Controller parameter file (YAML); None: ``params/<machine>_<family>.yaml`` of this
         package.
@@ -271,6 +277,9 @@ def make_controller(family: str, params_file: str | Path | None = None,
     if not control_period > 0:
         raise ValueError(f'control_period must be > 0 s, got {control_period}')
     cfg = load_controller_config(family, params_file, machine, overrides)
+    if machine == 'pneumatic_cylinder':
+        from hydro_controllers import pneumatic_smc
+        return pneumatic_smc.make(cfg, control_period)
     g = cfg['gains']
     if family == 'pid':
         return PidController(PidGains(**g), control_period)
@@ -296,5 +305,5 @@ def make_controller(family: str, params_file: str | Path | None = None,
                                           g['beta0'], g['beta1'], **common)
 
 
-__all__ = ['FAMILIES', 'MACHINES', 'GAINS', 'make_controller', 'load_controller_config',
+__all__ = ['FAMILIES', 'FAMILIES_BY_MACHINE', 'MACHINES', 'GAINS', 'make_controller', 'load_controller_config',
            'packaged_params_file']

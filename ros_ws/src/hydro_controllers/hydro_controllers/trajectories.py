@@ -341,7 +341,8 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
     [-0.4, 5.0, 1.0]]}``, ``{'type': 'sine', 'offset': 0.2, 'amplitude': 0.1, 'frequency':
     0.25}``, ``{'type': 'minimum_jerk', 'start': 0, 'goal': 0.5, 'duration': 2}``,
     ``{'type': 'constant', 'position': 0.1}``, ``{'type': 'joints', 'joints': [spec, ...]}``.
-    Segments may also be dicts ``{'displacement', 'duration', 'dwell_after'}``.
+    Segments may also be dicts ``{'displacement', 'duration', 'dwell_after'}`` or, in seed
+    001's form, ``{'acceleration', 'omega', 'dwell_after'}`` (A in m/s^2, omega in rad/s).
 
     Parameters
     ----------
@@ -405,7 +406,19 @@ def _segments(value: Any) -> list[tuple[float, float, float]]:
                          '[displacement, duration, dwell_after]')
     out = []
     for i, seg in enumerate(value):
-        if isinstance(seg, dict):
+        if isinstance(seg, dict) and 'acceleration' in seg and 'omega' in seg:
+            # seed 001's form (T1)-(T2): acceleration amplitude A (m/s^2), frequency omega
+            # (rad/s) -> displacement 2 pi A / omega^2 over 2 pi / omega
+            try:
+                A, w = float(seg['acceleration']), float(seg['omega'])
+                dwell = float(seg.get('dwell_after', 0.0))
+            except (TypeError, ValueError):
+                raise ValueError(f"trajectory 'cycloidal': segment {i} has a non-number: "
+                                 f'{seg!r}') from None
+            if not w > 0:
+                raise ValueError(f"trajectory 'cycloidal': segment {i}: omega must be > 0")
+            seg = (MultiCycloidal.displacement(A, w), TWO_PI / w, dwell)
+        elif isinstance(seg, dict):
             try:
                 seg = (seg['displacement'], seg['duration'], seg.get('dwell_after', 0.0))
             except KeyError as exc:
@@ -431,7 +444,37 @@ DEFAULT_SPECS: dict[str, dict[str, Any]] = {
     # the valve lowers about 3x slower than it raises, 0.22 rad/s full open), rest 1 s: 10 s.
     'forestry_crane': {'type': 'cycloidal', 'start': 0.0, 't0': 1.0,
                        'segments': [[0.4, 1.6, 1.4], [-0.4, 5.0, 1.0]]},
+    # Pneumatic cylinder: seed 001's multiple cycloidal trajectory (eqs. {23}-{26}, MODELS.md
+    # "Trajectories"): moves of 100, 150, -250 and 3 mm from A = 0.63, 0.94, -1.58 [R], 0.21
+    # m/s^2 and omega = 6.3, 6.3, 6.3 [R], 20.9 rad/s, each followed by a 2 s dwell, from
+    # -0.1 m after 1 s at rest [A]: 13.3 s.
+    'pneumatic_cylinder': {'type': 'cycloidal', 'start': -0.1, 't0': 1.0, 'segments': [
+        {'acceleration': 0.63, 'omega': 6.3, 'dwell_after': 2.0},
+        {'acceleration': 0.94, 'omega': 6.3, 'dwell_after': 2.0},
+        {'acceleration': -1.58, 'omega': 6.3, 'dwell_after': 2.0},
+        {'acceleration': 0.21, 'omega': 20.9, 'dwell_after': 2.0}]},
 }
+
+
+def paper_sine_spec(frequency: float, periods: float = 2.0) -> dict[str, Any]:
+    """Seed 001's sine reference y_d = 0.070 sin(2 pi f t) m (Sect. V-A) as a spec: centred at
+    mid-stroke, started from rest by a C3 amplitude ramp over the first period [A], then
+    ``periods`` full periods.
+
+    Parameters
+    ----------
+    frequency:
+        Hz (the paper uses 0.25, 0.5 and 1.0).
+    periods:
+        Full-amplitude periods after the ramp.
+
+    Returns
+    -------
+    dict
+        A ``sine`` spec for :func:`make_trajectory`.
+    """
+    return {'type': 'sine', 'offset': 0.0, 'amplitude': 0.070, 'frequency': float(frequency),
+            'ramp_time': 1.0 / frequency, 'duration': (1.0 + periods) / frequency}
 
 
 def default_trajectory(machine: str = 'forestry_crane') -> Trajectory:
@@ -458,5 +501,5 @@ def default_trajectory(machine: str = 'forestry_crane') -> Trajectory:
 
 
 __all__ = ['Trajectory', 'Constant', 'Sine', 'MultiCycloidal', 'MinimumJerk', 'JointSet',
-           'reference', 'make_trajectory', 'default_trajectory', 'DEFAULT_SPECS',
+           'reference', 'make_trajectory', 'default_trajectory', 'DEFAULT_SPECS', 'paper_sine_spec',
            'TRAJECTORY_TYPES']

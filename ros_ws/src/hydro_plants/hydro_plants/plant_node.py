@@ -36,6 +36,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 
 from hydro_msgs_py import convert, qos
+from hydro_msgs_py.interfaces import default_control_rate
 from hydro_msgs_py.convert import to_time
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_plants.machines import make_adapter
@@ -53,7 +54,7 @@ class PlantNode(Node):
         P = self.declare_parameter
         self.machine = P('machine', 'forestry_crane').value
         self.mode = P('mode', 'lockstep').value
-        self.rate = float(P('control_rate', 1000.0).value)
+        self.rate = float(P('control_rate', default_control_rate(self.machine)).value)
         self.duration = float(P('duration', 10.0).value)
         self.seed = int(P('seed', 0).value)
         self.watchdog_periods = int(P('watchdog_periods', 10).value)
