@@ -59,8 +59,9 @@ def prepare_out(out: Path | None, kind: str) -> Path:
 
 
 def controller_params(args, family: str, controller_id: str, params_file: str = '',
-                      activate_at: float = -1.0, warmup: int = 0) -> dict:
-    return {'machine': MACHINE, 'family': family, 'params_file': params_file,
+                      activate_at: float = -1.0, warmup: int = 0,
+                      machine: str = MACHINE) -> dict:
+    return {'machine': machine, 'family': family, 'params_file': params_file,
             'mode': args.mode, 'control_rate': args.rate, 'controller_id': controller_id,
             'activate_at': activate_at, 'warmup_periods': warmup,
             'min_command_subscribers': 2, 'use_sim_time': args.mode == 'lockstep'}
@@ -73,6 +74,18 @@ def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
     starts; for swap-in controllers). ``on_progress(nodes, t)`` is called with the simulated
     time the plant last reported (fault injection in tests, custom monitoring). Returns the
     plant summary."""
+    return run_machine(args, out, controllers, MACHINE, record=record, quiet=quiet,
+                       on_progress=on_progress)
+
+
+def run_machine(args, out: Path, controllers: list[dict], machine: str, record: bool = True,
+                quiet: bool = False, on_progress=None) -> dict:
+    """Run one closed-loop node set of ``machine`` (recorder, plant, reference, controllers),
+    as :func:`run_crane` describes; the namespace is the machine's (hydro_msgs_py). ``args``
+    needs mode, rate, duration, seed, plant_params, preset, load, watchdog_periods,
+    trajectory, domain_id."""
+    from hydro_msgs_py.interfaces import machine_interface
+    namespace = machine_interface(machine).namespace
     nodes = NodeSet(out, domain_id=args.domain_id)
     install_signal_handlers(nodes)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
@@ -84,11 +97,11 @@ def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
     try:
         if record:
             nodes.start('recorder', 'hydro_identification.recorder_node',
-                        {'output': str(out / 'bag'), 'machine': MACHINE}, namespace=NAMESPACE)
+                        {'output': str(out / 'bag'), 'machine': machine}, namespace=namespace)
         summary_path = out / 'plant_summary.json'
         n_rec = 1 if record else 0
         nodes.start('plant', 'hydro_plants.plant_node', {
-            'machine': MACHINE, 'mode': args.mode, 'control_rate': args.rate,
+            'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
             'duration': args.duration, 'seed': args.seed, 'params_file': args.plant_params,
             'preset': args.preset, 'load': args.load, 'watchdog_periods': args.watchdog_periods,
             'summary_path': str(summary_path),
@@ -96,16 +109,17 @@ def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
             # reference: its time source + its own tick subscription; controllers: time source
             'min_clock_subscribers': (2 + n_ctrl + n_rec) if lockstep else 0,
             'min_topic_subscribers': n_rec,
-        }, namespace=NAMESPACE, ends_run=True)
+        }, namespace=namespace, ends_run=True)
         nodes.start('reference', 'hydro_controllers.reference_node', {
-            'machine': MACHINE, 'mode': args.mode, 'control_rate': args.rate,
+            'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
             'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec,
-            'use_sim_time': lockstep}, namespace=NAMESPACE)
+            'use_sim_time': lockstep}, namespace=namespace)
         for c in initial:
             nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
                         controller_params(args, c['family'], c['id'], c.get('params_file', ''),
-                                          c.get('activate_at', -1.0), c.get('warmup', 0)),
-                        namespace=NAMESPACE, node_name=f"controller_{c['id']}")
+                                          c.get('activate_at', -1.0), c.get('warmup', 0),
+                                          machine=machine),
+                        namespace=namespace, node_name=f"controller_{c['id']}")
         plant_log = out / 'logs' / 'plant.log'
         t_start = time.monotonic()
         pending = list(later)
@@ -120,8 +134,8 @@ def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
                                 controller_params(args, c['family'], c['id'],
                                                   c.get('params_file', ''),
                                                   c.get('activate_at', -1.0),
-                                                  c.get('warmup', 50)),
-                                namespace=NAMESPACE, node_name=f"controller_{c['id']}")
+                                                  c.get('warmup', 50), machine=machine),
+                                namespace=namespace, node_name=f"controller_{c['id']}")
             t = last_progress(plant_log)
             if on_progress is not None and t is not None:
                 on_progress(nodes, t)
