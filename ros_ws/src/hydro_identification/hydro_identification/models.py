@@ -56,7 +56,9 @@ class CraneIdentModel:
         h = uni.period
         v = uni.values
         res = 2 * math.pi / params.encoder_counts_per_rev
-        q, qd, qdd = derivatives(v['position'], h, method=smoother, resolution=res)
+        # an incremental encoder reports the lower edge of its count: centre it
+        q, qd, qdd = derivatives(v['position'] + 0.5 * res, h, method=smoother,
+                                 resolution=res)
         pa, pa_dot, _ = derivatives(v['chamber_a_pressure'], h, method='savgol')
         pb, pb_dot, _ = derivatives(v['chamber_b_pressure'], h, method='savgol')
         u = np.clip(v['command'], -1.0, 1.0)

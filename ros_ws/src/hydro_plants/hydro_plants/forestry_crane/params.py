@@ -238,8 +238,8 @@ class CraneParams:
         return math.acos(max(-1.0, min(1.0, c))) - self.phi0
 
     def to_dict(self) -> dict[str, Any]:
-        """The parameter-file form (what :meth:`from_dict` reads)."""
-        return {
+        """The parameter-file form (what :meth:`from_dict` reads), plain Python types."""
+        return _plain({
             'model': 'forestry_crane',
             'links': dataclasses.asdict(self.links),
             'configuration': dataclasses.asdict(self.configuration),
@@ -263,7 +263,18 @@ class CraneParams:
             'initial': {'position': self.initial_position},
             'simulation': {'substeps': self.substeps},
             **({'rigid_body': dict(self.rigid_body)} if self.rigid_body else {}),
-        }
+        })
+
+
+def _plain(value: Any) -> Any:
+    """Numpy scalars and tuples as plain floats and lists (for YAML)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
 
 
 def load_crane_params(path: str | Path | None = None, preset: str | None = None) -> CraneParams:
