@@ -12,9 +12,9 @@ import yaml
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from hydro_identification.errors import (FieldNotFoundError, MapError, SignalDataError,
-                                         SignalError, SignalTopicNotFoundError,
-                                         TopicNotFoundError)
+from hydro_identification.errors import (FieldNotFoundError, MapError, NotARecordingError,
+                                         SignalDataError, SignalError,
+                                         SignalTopicNotFoundError, TopicNotFoundError)
 from hydro_identification.signals import (SignalSpec, TopicMap, default_map, load_signals,
                                           parse_field_path)
 from hydro_msgs_py.interfaces import MachineInterface
@@ -152,6 +152,14 @@ def test_our_recording_reads_with_no_map(tmp_path):
     q = u.quality['position']
     assert q['n_raw'] == 100 and q['rate_hz'] == pytest.approx(1000.0) and q['gaps'] == []
     json.dumps(u.summary())                                    # plain data for report.json
+    # a bare .mcap file reads the same; what is not a recording says so
+    bare = load_signals(next(bag.glob('*.mcap')))
+    np.testing.assert_array_equal(bare['position'].value, pos.value)
+    (tmp_path / 'notes.txt').write_text('hello')
+    with pytest.raises(NotARecordingError):
+        load_signals(tmp_path / 'notes.txt')
+    with pytest.raises(MapError, match='not one of our recordings'):
+        load_signals(foreign_bag(tmp_path / 'foreign'))
 
 
 def test_optional_signal_skipped_when_absent_required_when_named(tmp_path):
@@ -212,6 +220,14 @@ def test_duplicates_out_of_order_gaps_and_nan_are_handled_and_counted(tmp_path):
                          [pytest.approx(0.039), pytest.approx(0.042)]]
     # linear interpolation across the gaps restores the ramp (value = stamp in ms)
     np.testing.assert_allclose(u['pressure'], np.arange(60.0), atol=1e-9)
+    early, late = u.split(0.5)                      # gaps on each part's own time
+    assert early.quality['pressure']['gaps'] == [] and early.gap_mask().all()
+    assert late.quality['pressure']['gaps'] == [[pytest.approx(-0.001), pytest.approx(0.005)],
+                                                [pytest.approx(0.009), pytest.approx(0.012)]]
+    seg = u.segment(0.032, 0.05)                    # a gap spanning the segment's start
+    assert seg.quality['pressure']['gaps'] == [[pytest.approx(-0.003), pytest.approx(0.003)],
+                                               [pytest.approx(0.007), pytest.approx(0.010)]]
+    assert list(np.flatnonzero(~seg.gap_mask())) == [0, 1, 2, 8, 9]
     mask = u.gap_mask(['pressure'])
     assert not mask[30:35].any() and not mask[40:42].any()
     assert mask[:30].all() and mask[35:40].all() and mask[42:].all()
@@ -445,6 +461,7 @@ def test_segment_and_split(tmp_path):
     assert val.offset == pytest.approx(0.071) and val.start_ns == 71 * MS
     np.testing.assert_allclose(np.concatenate([est['command'], val['command']]), u['command'])
     assert est.as_array(['position', 'command']).shape == (71, 2)
+    assert est.quality['position']['gaps'] == [] and est.summary()['samples'] == 71
     with pytest.raises(ValueError):
         u.split(1.0)
     with pytest.raises(SignalDataError):

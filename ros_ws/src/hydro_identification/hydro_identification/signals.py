@@ -844,13 +844,15 @@ class SignalSet:
             else:
                 values[nm] = np.interp((grid_ns - g0).astype(np.float64),
                                        (s.stamp_ns - g0).astype(np.float64), s.value)
+        gaps_ns = {nm: list(self[nm].gaps) for nm in names}
         quality = {nm: self[nm].quality(g0) for nm in names}
         for nm in names:
             quality[nm]['resample'] = methods[nm]
-        gaps_ns = {nm: list(self[nm].gaps) for nm in names}
-        return Uniform(t=k * (period_ns / 1e9), values=values, period=period_ns / 1e9,
-                       start_ns=int(g0), quality=quality, methods=methods,
-                       recording=self.recording, _gaps_ns=gaps_ns)
+        uni = Uniform(t=k * (period_ns / 1e9), values=values, period=period_ns / 1e9,
+                      start_ns=int(g0), quality=quality, methods=methods,
+                      recording=self.recording, _gaps_ns=gaps_ns)
+        uni._set_gaps()
+        return uni
 
 
 @dataclass
@@ -859,9 +861,10 @@ class Uniform:
 
     ``t``: s from the grid start (``t[k] = k * period``); ``values``: name -> array like
     ``t``; ``period`` (s); ``start_ns``: stamp of ``t = 0``; ``quality``: per signal
-    ``n_raw, n_used, missing, duplicates, out_of_order, nonfinite, gaps ([[t0, t1], ...] in s
-    on this grid's time, negative before it), rate_hz, duration_s, topic, field, unit,
-    time_base, resample`` (the counts are of the whole recording, also for segments);
+    ``n_raw, n_used, missing, duplicates, out_of_order, nonfinite, gaps ([[t0, t1], ...]: the
+    gaps overlapping this grid, in s of its time; t0 < 0 for one spanning the start), rate_hz,
+    duration_s (of the raw signal), topic, field, unit, time_base, resample`` (the counts are
+    of the whole recording, also for segments);
     ``methods``: name -> resampling method; ``offset``: time of ``t = 0`` on the grid this one
     was cut from (0 unless made by :meth:`segment` / :meth:`split`).
     """
@@ -903,20 +906,22 @@ class Uniform:
             raise SignalDataError(f'a segment needs at least 2 samples, this one has '
                                   f'{max(i1 - i0, 0)}')
         shift = i0 * self.period
-        start_ns = self.start_ns + int(round(shift * 1e9))
-        end_ns = self.start_ns + int(round((i1 - 1) * self.period * 1e9))
-        quality = {}
+        uni = Uniform(t=np.arange(i1 - i0) * self.period,
+                      values={n: v[i0:i1].copy() for n, v in self.values.items()},
+                      period=self.period, start_ns=self.start_ns + int(round(shift * 1e9)),
+                      quality={n: dict(q) for n, q in self.quality.items()},
+                      methods=dict(self.methods), offset=self.offset + shift,
+                      recording=self.recording, _gaps_ns=self._gaps_ns)
+        uni._set_gaps()
+        return uni
+
+    def _set_gaps(self) -> None:
+        """quality[...]['gaps']: the gaps overlapping this grid, in s of its time."""
+        s0 = self.start_ns
+        s1 = self.start_ns + int(round(self.duration * 1e9))
         for nm, q in self.quality.items():
-            q = dict(q)
-            gaps = self._gaps_ns.get(nm, [])
-            q['gaps'] = [[(a - start_ns) / 1e9, (b - start_ns) / 1e9] for a, b in gaps
-                         if b > start_ns and a < end_ns]
-            quality[nm] = q
-        return Uniform(t=np.arange(i1 - i0) * self.period,
-                       values={n: v[i0:i1].copy() for n, v in self.values.items()},
-                       period=self.period, start_ns=start_ns, quality=quality,
-                       methods=dict(self.methods), offset=self.offset + shift,
-                       recording=self.recording, _gaps_ns=self._gaps_ns)
+            q['gaps'] = [[(a - s0) / 1e9, (b - s0) / 1e9] for a, b in self._gaps_ns.get(nm, [])
+                         if b > s0 and a < s1]
 
     def segment(self, t0: float, t1: float) -> 'Uniform':
         """The grid points with ``t0 <= t <= t1`` (s on this grid), re-based to t = 0."""
