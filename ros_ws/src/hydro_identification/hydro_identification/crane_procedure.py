@@ -68,8 +68,10 @@ def _ls(Y: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
 
 
 def mechanics(p: CraneParams, q, qd, qdd, pa, pb, v_min: float = 0.01,
-              stop_margin: float = 0.005) -> tuple[dict[str, Estimate], dict]:
-    """Step 3: inertia, gravity and asymmetric friction by least squares."""
+              stop_margin: float = 0.005, period: float = 1e-3,
+              lowpass_hz: float | None = 3.0) -> tuple[dict[str, Estimate], dict]:
+    """Step 3: inertia, gravity and asymmetric friction by least squares (parallel
+    zero-phase low-pass of ``lowpass_hz`` on torque and regressors)."""
     vec = p.vector()
     x = np.array([K.geometry(qq, vec)[0] for qq in q])
     jac = np.array([K.geometry(qq, vec)[1] for qq in q])
@@ -83,10 +85,33 @@ def mechanics(p: CraneParams, q, qd, qdd, pa, pb, v_min: float = 0.01,
             f'the boom moves too little in one direction ({n_up} samples lifting, {n_down} '
             f'lowering faster than {v_min} rad/s): friction and its asymmetry (Fc, dFc, Fv, '
             'dFv) cannot be identified; record periodic valve inputs in both directions')
-    s = np.sign(qd[moving])
-    Y = np.column_stack([qdd[moving], g * np.cos(q[moving]), g * np.cos(q[moving] + q3),
-                         s, np.ones_like(s), qd[moving], np.abs(qd[moving])])
-    theta, se, s2 = _ls(Y, tau[moving])
+    # Parallel filtering: the same zero-phase low-pass on the torque and on every regressor
+    # keeps tau = Y theta exact (the model is linear in theta) while removing the band in
+    # which the smoothed q'' and the measured pressures disagree (hydraulic mode, noise).
+    sgn = np.sign(qd)
+    mov = np.abs(qd) > v_min
+    Y = np.column_stack([qdd, g * np.cos(q), g * np.cos(q + q3), sgn * mov, 1.0 * mov,
+                         qd * mov, np.abs(qd) * mov])
+    y = tau
+    if lowpass_hz and lowpass_hz < 0.4 / period:
+        from scipy.signal import butter, sosfiltfilt
+        sos = butter(4, lowpass_hz * 2 * period, output='sos')
+        Y = sosfiltfilt(sos, Y, axis=0)
+        y = sosfiltfilt(sos, y)
+    # moving samples away from the stops, and away from direction changes (where the
+    # filtered signum columns smear)
+    keep = moving & (np.abs(qd) > 2 * v_min)
+    if lowpass_hz:
+        guard = int(0.5 / (lowpass_hz * period))     # half a filter period each side
+        near = np.zeros(len(qd) + 1)
+        for i in np.nonzero(np.diff(sgn) != 0)[0]:
+            near[max(0, i - guard)] += 1
+            near[min(len(qd), i + guard)] -= 1
+        keep &= np.cumsum(near)[:len(qd)] == 0
+    keep[:int(1.0 / period)] = False
+    keep[-int(1.0 / period):] = False
+    theta, se, s2 = _ls(Y[keep], y[keep])
+    Y = Y[keep]
     cond = float(np.linalg.cond(Y / np.maximum(np.abs(Y).max(axis=0), 1e-12)))
     m_eff, th2, th3, fc, dfc, fv, dfv = theta
     l2 = p.links.l2
@@ -113,7 +138,8 @@ def mechanics(p: CraneParams, q, qd, qdd, pa, pb, v_min: float = 0.01,
             e.identifiable = False
             e.note = (e.note + '; ' if e.note else '') + (
                 f'not identifiable from these data (standard error {e.std_error:.3g} {e.unit})')
-    info = {'samples': int(moving.sum()), 'lifting': n_up, 'lowering': n_down,
+    info = {'samples': int(keep.sum()), 'lifting': n_up, 'lowering': n_down,
+            'lowpass_hz': lowpass_hz,
             'residual_std_Nm': math.sqrt(s2), 'condition_number': cond}
     return est, info
 
@@ -234,7 +260,8 @@ def calibrate(p: CraneParams, sig: dict[str, np.ndarray], period: float,
               progress: Callable[[str], None] = lambda m: None) -> CraneCalibration:
     """Run steps 3-5 on conditioned signals: q, qd, qdd, pa, pa_dot, pb, pb_dot, u."""
     progress('mechanics: least squares')
-    mech, mech_info = mechanics(p, sig['q'], sig['qd'], sig['qdd'], sig['pa'], sig['pb'])
+    mech, mech_info = mechanics(p, sig['q'], sig['qd'], sig['qdd'], sig['pa'], sig['pb'],
+                                period=period)
     ca, ca_info = chamber_a(p, sig['q'], sig['qd'], sig['pa'], sig['pa_dot'], sig['pb'],
                             sig['u'], progress=progress)
     progress('chamber B: least squares')
