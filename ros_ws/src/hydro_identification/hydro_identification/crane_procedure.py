@@ -111,6 +111,8 @@ def mechanics(p: CraneParams, q, qd, qdd, pa, pb, v_min: float = 0.01,
     keep[:int(1.0 / period)] = False
     keep[-int(1.0 / period):] = False
     theta, se, s2 = _ls(Y[keep], y[keep])
+    if lowpass_hz:   # filtered residuals are correlated: ~2 fc independent samples per second
+        se = se * math.sqrt(max(1.0, 1.0 / (2.0 * lowpass_hz * period)))
     Y = Y[keep]
     cond = float(np.linalg.cond(Y / np.maximum(np.abs(Y).max(axis=0), 1e-12)))
     m_eff, th2, th3, fc, dfc, fv, dfv = theta
@@ -145,7 +147,8 @@ def mechanics(p: CraneParams, q, qd, qdd, pa, pb, v_min: float = 0.01,
 
 
 def chamber_a(p: CraneParams, q, qd, pa, pa_dot, pb, u, u_min: float = 0.05,
-              dp_min: float = 5e5, seed: int = 0,
+              dp_min: float = 5e5, seed: int = 0, period: float = 1e-3,
+              pa_dot_window_s: float = 0.025,
               progress: Callable[[str], None] = lambda m: None) -> tuple[dict[str, Estimate], dict]:
     """Step 4: valve coefficients, bulk modulus and leakages, u as dependent variable."""
     vec = p.vector()
@@ -198,7 +201,8 @@ def chamber_a(p: CraneParams, q, qd, pa, pa_dot, pb, u, u_min: float = 0.05,
     th = lo + ls.x * scale
     s2 = float(ls.fun @ ls.fun) / max(len(uo) - 5, 1)
     cov = s2 * np.linalg.pinv(ls.jac.T @ ls.jac) * np.outer(scale, scale)  # scaled space first
-    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    # pA' comes from a Savitzky-Golay window: residuals are correlated over about one window
+    se = np.sqrt(np.clip(np.diag(cov), 0, None)) * math.sqrt(max(1.0, pa_dot_window_s / period))
     units = ['m^3/(s sqrt(Pa))', 'm^3/(s sqrt(Pa))', 'Pa', 'm^3/(s Pa)', 'm^3/(s Pa)']
     est = {}
     for i, n in enumerate(names):
@@ -263,7 +267,7 @@ def calibrate(p: CraneParams, sig: dict[str, np.ndarray], period: float,
     mech, mech_info = mechanics(p, sig['q'], sig['qd'], sig['qdd'], sig['pa'], sig['pb'],
                                 period=period)
     ca, ca_info = chamber_a(p, sig['q'], sig['qd'], sig['pa'], sig['pa_dot'], sig['pb'],
-                            sig['u'], progress=progress)
+                            sig['u'], progress=progress, period=period)
     progress('chamber B: least squares')
     cb, cb_info = chamber_b(p, sig['q'], sig['qd'], sig['pa'], sig['pb'], sig['pb_dot'],
                             period, ca['internal_leakage'].value)
