@@ -28,8 +28,8 @@ cylinder:
   dead_length_a: 0.02     # m, dead volume of chamber A over the piston area: ya0 = 0.32 m [A]
   dead_length_b: 0.02     # m, the same for chamber B: yb0 = 0.32 m [A]
   carriage_mass: 0.7      # kg, slide table + piston: M = payload + 0.7 (6.5 kg nominal) [A]
-  end_stop_stiffness: 1.0e6  # N/m, stroke-end contact (1 mm per kN) [A]
-  end_stop_damping: 2.0e3    # N s/m, about critical for 2.6 kg [A]
+  end_stop_stiffness: 1.0e7  # N/m, stroke-end contact (0.1 mm per kN) [A]
+  end_stop_damping: 5.0e3    # N s/m, about half of critical for 2.6 kg on that contact [A]
 
 gas:
   heat_ratio: 1.4         # K of eqs. (3)-(4) [S]
@@ -51,6 +51,10 @@ valve:
   reference_density: 1.185    # kg/m^3, rho0 at ISO 8778 reference conditions [A]
   reference_temperature: 293.0  # K, T0 [A]
   laminar_ratio: 0.995    # above this pressure ratio phi falls linearly to 0 (finite slope) [A]
+  # Spool dynamics: not in the paper's model ("the bandwidth of a proportional valve is usually
+  # over 100 Hz (120 Hz for our valve)", Sect. III) but part of the rig: a first-order lag of
+  # this bandwidth between u and the spool; 0 = none (the paper's model) [S: 120 Hz].
+  spool_bandwidth: 120.0
 
 friction:
   # Eq. (6) with Karnopp band; experimentally determined for 5.8 kg, horizontal [S]
@@ -58,9 +62,10 @@ friction:
   coulomb: 34.0           # N, Fcf [S]
   viscous: 78.0           # N s/m, Cvf [S]
   stick_velocity: 1.0e-4  # m/s, Karnopp band: |y'| below counts as rest [A]
-  # The paper found the linear slide's friction lower when vertical (Sect. V-B) but gives no
-  # number: all three terms are scaled by this factor in the vertical orientation [A].
-  vertical_scale: 0.6
+  # The paper found the linear slide's friction lower when vertical (Sect. V-B), enough to
+  # outweigh gravity (its 0.5 Hz sine RMSE fell 18 % / 8 %), but gives no number: all three
+  # terms are scaled by this factor in the vertical orientation, a moderate 20 % drop [A].
+  vertical_scale: 0.8
   # Relative std of a per-run friction factor drawn from the plant's seed (the paper's
   # explanation of its test-to-test spread). 0 = the nominal friction every run; the Tables
   # I-VI scenario sets it (see scenarios/pneumatic_tables.py).

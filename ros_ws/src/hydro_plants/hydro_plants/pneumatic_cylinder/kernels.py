@@ -20,7 +20,12 @@ Stick-slip is integrated with a Karnopp band: |y'| < ``stick_velocity`` counts a
 one-sided spring-dampers at y = +-stroke/2; chamber volumes are floored at 10 % of the dead
 volume and pressures at ``pressure_floor`` (projection after each substep).
 
-State ``[y, y', pa, pb]`` (m, m/s, Pa abs, Pa abs); input u in V (+-2.5); external force
+Spool dynamics (not in the paper's model, Sect. III; on the rig the MPYE valve has a 120 Hz
+bandwidth [S]): the spool position, in command units (V), follows u as a first-order lag
+spool' = w (u - spool) with w = 2 pi ``spool_bandwidth``; w = 0 makes the spool follow u at once
+(the paper's model).
+
+State ``[y, y', pa, pb, spool]`` (m, m/s, Pa abs, Pa abs, V); input u in V (+-2.5); external force
 ``f_ext`` in N along +y. Parameter vector in ``params.VECTOR_FIELDS`` order. Every function is
 the single implementation used by the plant node, in-process simulations, identification and
 the controllers' model terms.
@@ -39,14 +44,15 @@ FSF, FCF, CVF, VSTICK = 7, 8, 9, 10
 KAPPA, RGAS, TEMP = 11, 12, 13
 PS, PATM, UMAX = 14, 15, 16
 CMAX, XI0, BCR, RHO0, TSQ, RLAM = 17, 18, 19, 20, 21, 22
-KSTOP, CSTOP, PMIN = 23, 24, 25
-N_PARAMS = 26
-N_STATES = 4
+KSTOP, CSTOP, PMIN, WSPOOL = 23, 24, 25, 26
+N_PARAMS = 27
+N_STATES = 5
 
 
 @njit(cache=True)
 def valve_flows(u, pa, pb, p):
-    """(fa(u, pa), fb(u, pb)) of eqs. (1)-(2), kg/s, from the valve model (B8)-(B9)."""
+    """(fa(u, pa), fb(u, pb)) of eqs. (1)-(2), kg/s, from the valve model (B8)-(B9); ``u`` is
+    the spool position in command units (V)."""
     fa = chamber_flow(u, pa, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
                       p[TSQ], p[RLAM])
     fb = chamber_flow(-u, pb, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
@@ -97,14 +103,17 @@ def chamber_lengths(y, p):
 
 @njit(cache=True)
 def rhs(state, u, f_ext, p, out):
-    """Time derivative of ``state`` = [y, y', pa, pb] into ``out`` (eqs. (1)-(7))."""
+    """Time derivative of ``state`` = [y, y', pa, pb, spool] into ``out`` (eqs. (1)-(7) and
+    the spool lag)."""
     y = state[0]
     yd = state[1]
     pa = state[2]
     pb = state[3]
     fp = piston_force(state, f_ext, p)
     fr = friction_force(yd, fp, p)
-    fa, fb = valve_flows(u, pa, pb, p)
+    w = p[WSPOOL]
+    spool = state[4] if w > 0.0 else u
+    fa, fb = valve_flows(spool, pa, pb, p)
     la, lb = chamber_lengths(y, p)
     k = p[KAPPA]
     krt = k * p[RGAS] * p[TEMP]
@@ -112,6 +121,7 @@ def rhs(state, u, f_ext, p, out):
     out[1] = (fp - fr) / p[MASS]
     out[2] = (krt * fa - k * pa * p[AA] * yd) / (p[AA] * la)
     out[3] = (krt * fb + k * pb * p[AB] * yd) / (p[AB] * lb)
+    out[4] = w * (u - state[4]) if w > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -157,7 +167,7 @@ def rk4_period(state, u, f_ext, p, dt, nsub):
 
 @njit(cache=True)
 def step_batch(states, u, f_ext, params, dt, nsub):
-    """One control period for a batch: states (B, 4) in place, u (B,) V, f_ext (B,) N,
+    """One control period for a batch: states (B, 5) in place, u (B,) V, f_ext (B,) N,
     params (B, N_PARAMS)."""
     for b in range(states.shape[0]):
         rk4_period(states[b], u[b], f_ext[b], params[b], dt, nsub)
@@ -165,8 +175,8 @@ def step_batch(states, u, f_ext, params, dt, nsub):
 
 @njit(cache=True)
 def simulate_batch(x0, u, f_ext, params, dt, nsub):
-    """Simulate B trajectories over N periods: x0 (B, 4), u (B, N) V (clipped to the command
-    range), f_ext (B, N) N, params (B, N_PARAMS) -> states (B, N + 1, 4), states[:, k] at the
+    """Simulate B trajectories over N periods: x0 (B, 5), u (B, N) V (clipped to the command
+    range), f_ext (B, N) N, params (B, N_PARAMS) -> states (B, N + 1, 5), states[:, k] at the
     start of period k."""
     nb = x0.shape[0]
     n = u.shape[1]

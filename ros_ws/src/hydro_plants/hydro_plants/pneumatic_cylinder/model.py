@@ -19,10 +19,10 @@ import numpy as np
 from hydro_plants.pneumatic_cylinder import kernels as k
 from hydro_plants.pneumatic_cylinder.params import INDEX, VECTOR_FIELDS, PneumaticParams
 
-# External load: (time s, states (B, 4)) -> force (B,) in N along +y.
+# External load: (time s, states (B, 5)) -> force (B,) in N along +y.
 LoadFunction = Callable[[float, np.ndarray], np.ndarray]
 
-STATE_NAMES = ('position', 'velocity', 'chamber_a_pressure', 'chamber_b_pressure')
+STATE_NAMES = ('position', 'velocity', 'chamber_a_pressure', 'chamber_b_pressure', 'spool')
 
 
 class PneumaticCylinder:
@@ -98,13 +98,15 @@ class PneumaticCylinder:
         return 0.5 * (lo + hi)
 
     def equilibrium(self, position) -> np.ndarray:
-        """States (B, 4) at rest at ``position`` (m) with the chambers at the blocked-chamber
-        pressures of :meth:`hold_command`: held exactly by the valve, no friction needed."""
+        """States (B, 5) at rest at ``position`` (m) with the chambers at the blocked-chamber
+        pressures of :meth:`hold_command` and the spool there: held exactly by the valve, no
+        friction needed."""
         y = np.broadcast_to(np.asarray(position, dtype=np.float64), (self.batch,))
         out = np.zeros((self.batch, k.N_STATES))
         for b in range(self.batch):
-            pa, pb = null_pressures(self.vector[b], self.hold_command(b))
-            out[b] = (y[b], 0.0, pa, pb)
+            u0 = self.hold_command(b)
+            pa, pb = null_pressures(self.vector[b], u0)
+            out[b] = (y[b], 0.0, pa, pb, u0)
         return out
 
     def reset(self, position=None) -> np.ndarray:
@@ -147,11 +149,11 @@ class PneumaticCylinder:
                  f_ext=None) -> np.ndarray:
         """Simulate from a command time series.
 
-        ``u``: (N,) or (B, N) valve commands (V), one per control period. ``x0``: (B, 4) or
-        (4,) initial states (default: rest at the initial position). ``load``: optional
+        ``u``: (N,) or (B, N) valve commands (V), one per control period. ``x0``: (B, 5) or
+        (5,) initial states (default: rest at the initial position). ``load``: optional
         external load function (t, states) -> force (B,) N, evaluated once per period
         (zero-order hold); ``f_ext``: or a precomputed (N,) / (B, N) force series.
-        Returns (B, N + 1, 4).
+        Returns (B, N + 1, 5).
         """
         u = np.asarray(u, dtype=np.float64)
         n = u.shape[-1]
@@ -178,7 +180,7 @@ class PneumaticCylinder:
 
     # --- outputs ----------------------------------------------------------------------
     def outputs(self, states=None) -> dict[str, np.ndarray]:
-        """Physical outputs of states (B, ..., 4): piston force pa Aa - pb Ab (N), the force
+        """Physical outputs of states (B, ..., 5): piston force pa Aa - pb Ab (N), the force
         Fp of eq. (5) with F_l (N), chamber masses (kg, ideal gas at T)."""
         s = self.states if states is None else np.asarray(states)
         p = self.vector

@@ -41,6 +41,7 @@ VECTOR_FIELDS = (
     'supply_pressure', 'atmosphere', 'command_range',
     'max_conductance', 'underlap', 'critical_ratio', 'reference_density', 'temp_ratio_sqrt',
     'laminar_ratio', 'end_stop_stiffness', 'end_stop_damping', 'pressure_floor',
+    'spool_rate',
 )
 INDEX = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 
@@ -64,8 +65,8 @@ class PneumaticParams:
     stroke: float = 0.6                   # m [S]
     dead_length_a: float = 0.02           # m, dead volume of chamber A / piston area [A]
     dead_length_b: float = 0.02           # m, the same for chamber B [A]
-    end_stop_stiffness: float = 1.0e6     # N/m, stroke-end contact [A]
-    end_stop_damping: float = 2.0e3       # N s/m [A]
+    end_stop_stiffness: float = 1.0e7     # N/m, stroke-end contact [A]
+    end_stop_damping: float = 5.0e3       # N s/m [A]
     carriage_mass: float = 0.7            # kg, slide table + piston, added to the payload [A]
     heat_ratio: float = 1.4               # K of eqs. (3)-(4) [S]
     gas_constant: float = 287.0           # J/(kg K) [S]
@@ -80,11 +81,12 @@ class PneumaticParams:
     reference_density: float = 1.185      # kg/m^3, rho0 [A: ISO 8778]
     reference_temperature: float = 293.0  # K, T0 [A]
     laminar_ratio: float = 0.995          # r above which phi falls linearly to 0 [A]
+    spool_bandwidth: float = 120.0        # Hz, first-order spool lag; 0 = none [S: 120 Hz]
     static_friction: float = 83.0         # N, Fsf of eq. (6) [S]
     coulomb_friction: float = 34.0        # N, Fcf [S]
     viscous_friction: float = 78.0        # N s/m, Cvf [S]
     stick_velocity: float = 1.0e-4        # m/s, Karnopp band [A]
-    vertical_scale: float = 0.6           # friction factor in the vertical orientation [A]
+    vertical_scale: float = 0.8           # friction factor in the vertical orientation [A]
     test_to_test_std: float = 0.0         # relative std of the per-run friction factor
     friction_factor: float = 1.0          # this run's factor (drawn from test_to_test_std)
     encoder_resolution: float = 1.0e-5    # m, 0.01 mm [S]
@@ -135,6 +137,11 @@ class PneumaticParams:
         """Orientation factor times this run's factor."""
         s = self.vertical_scale if self.configuration.orientation == 'vertical' else 1.0
         return s * self.friction_factor
+
+    @property
+    def spool_rate(self) -> float:
+        """w = 2 pi spool_bandwidth, 1/s (0: no spool dynamics)."""
+        return 2.0 * math.pi * self.spool_bandwidth
 
     @property
     def krt(self) -> float:
@@ -254,6 +261,7 @@ class PneumaticParams:
         for key, path in nonneg:
             kw[key] = r.get(path, getattr(d, key), lo=0.0)
         kw['critical_ratio'] = r.get('valve.critical_ratio', d.critical_ratio, lo=0.0, hi=0.99)
+        kw['spool_bandwidth'] = r.get('valve.spool_bandwidth', d.spool_bandwidth, lo=0.0)
         kw['laminar_ratio'] = r.get('valve.laminar_ratio', d.laminar_ratio, lo=0.9, hi=0.99999)
         kw['initial_position'] = r.get('initial.position', d.initial_position)
         kw['substeps'] = int(r.get('simulation.substeps', d.substeps, lo=1, hi=1000))
@@ -296,7 +304,8 @@ class PneumaticParams:
                       'critical_ratio': self.critical_ratio,
                       'reference_density': self.reference_density,
                       'reference_temperature': self.reference_temperature,
-                      'laminar_ratio': self.laminar_ratio},
+                      'laminar_ratio': self.laminar_ratio,
+                      'spool_bandwidth': self.spool_bandwidth},
             'friction': {'static': self.static_friction, 'coulomb': self.coulomb_friction,
                          'viscous': self.viscous_friction,
                          'stick_velocity': self.stick_velocity,
