@@ -1,0 +1,66 @@
+"""The pneumatic cylinder through the ROS node graph: one case of the Tables I-VI matrix in
+lockstep gives the same tracking error (the same samples) as its in-process run; the plant
+node runs the machine at 500 Hz by default, lockstep and realtime."""
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hydro_identification.bag import open_recording
+from hydro_identification.run_report import load_run
+from hydro_scenarios import pneumatic as pn
+from hydro_scenarios.crane import run_machine
+from hydro_scenarios.orchestration import NodeSet
+
+
+def test_graph_case_gives_the_in_process_tracking_error(tmp_path):
+    case = pn.Case('I', 'sine_0.5Hz', 'smcn')
+    graph = pn.run_case_graph(case, seed=3, out=tmp_path / 'graph', duration=3.0)
+    local = pn.run_case_inprocess(case, seed=3, duration=3.0)
+    s = graph['plant_summary']
+    assert s['finished'] and s['periods'] == 1500 and s['control_rate_hz'] == 500.0
+    assert s['supervisor']['missed_periods'] == 0 and s['late_commands'] == 0
+    assert graph['samples'] == 1500
+    assert graph['rmse_mm'] == pytest.approx(local['rmse_mm'], rel=1e-12, abs=1e-12)
+    assert local['rmse_mm'] > 0.01                       # a real tracking error, not zero
+    d = load_run(tmp_path / 'graph' / 'bag', pn.MACHINE)
+    run = local['run']
+    assert np.array_equal(d.position, run['position'])   # the very same encoder samples
+    assert np.array_equal(d.command, run['command'])
+    assert np.array_equal(d.pressures['chamber_a'], run['pressure_chamber_a'])
+    rec = open_recording(tmp_path / 'graph' / 'bag')
+    for topic in ('/pneumatic/joint_states', '/pneumatic/pressure/chamber_a',
+                  '/pneumatic/pressure/chamber_b', '/pneumatic/command', '/clock'):
+        assert rec.topics[topic].count == 1500, topic
+
+
+def test_realtime_closed_loop_at_500_hz(tmp_path):
+    args = SimpleNamespace(mode='realtime', rate=500.0, duration=1.5, seed=0, plant_params='',
+                           preset='horizontal_5.8kg', load='', watchdog_periods=10,
+                           trajectory=json.dumps(pn.trajectory_spec('sine_0.5Hz')),
+                           domain_id=None)
+    s = run_machine(args, tmp_path / 'rt', [{'family': 'smcl', 'id': 'smcl'}], pn.MACHINE,
+                    quiet=True)
+    assert s['finished'] and s['periods'] == 750 and s['mode'] == 'realtime'
+    assert s['realtime']['command_age_mean_s'] > 0
+    assert open_recording(tmp_path / 'rt' / 'bag').topics['/pneumatic/command'].count > 500
+
+
+def test_plant_node_defaults_to_the_rigs_500_hz(tmp_path):
+    nodes = NodeSet(tmp_path / 'plant')
+    summary = tmp_path / 'plant' / 'summary.json'
+    try:
+        nodes.start('plant', 'hydro_plants.plant_node', {
+            'machine': 'pneumatic_cylinder', 'mode': 'realtime', 'duration': 0.4,
+            'min_state_subscribers': 0, 'summary_path': str(summary)},
+            namespace='/pneumatic', ends_run=True)
+        nodes.wait(timeout=60)
+    finally:
+        nodes.stop()
+    s = json.loads(summary.read_text())
+    assert s['control_rate_hz'] == 500.0 and s['periods'] == 200
+    assert s['published']['/pneumatic/joint_states'] == 200
+    assert s['supervisor']['watchdog_trips'] == 1      # no controller: the valve goes neutral

@@ -1,0 +1,94 @@
+"""The Tables I-VI reproduction of seed 001: claim logic on the paper's own figures, and the
+scenario's command line and report shape (a reduced matrix, in-process only)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from hydro_scenarios import pneumatic as pn
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / 'scenarios' / 'pneumatic_tables.py'
+ROW_KEYS = {'trajectory', 'controller', 'payload_kg', 'orientation', 'paper_mean_mm',
+            'sim_mean_mm', 'sim_std_mm'}
+
+
+def paper_as_simulation(changes: dict | None = None) -> dict:
+    """summarise()-shaped tables whose 'simulated' figures are the paper's own."""
+    tables: dict = {}
+    for case in pn.all_cases():
+        tests = list(case.paper_tests)
+        mean = (changes or {}).get((case.table, case.trajectory, case.controller), case.paper_mean)
+        row = {'trajectory': case.trajectory, 'controller': case.controller,
+               'payload_kg': case.payload, 'orientation': case.orientation,
+               'paper_mean_mm': case.paper_mean, 'paper_tests_mm': tests,
+               'sim_mean_mm': mean, 'sim_std_mm': 0.02, 'sim_tests_mm': tests,
+               'ratio_sim_to_paper': mean / case.paper_mean,
+               'sim_max_abs_error_mm': {'smcl': 0.7, 'smcn': 0.45}[case.controller],
+               'sim_saturated_fraction': 0.2 if case.trajectory == 'sine_1.0Hz' else 0.0}
+        if case.trajectory == 'cycloidal':
+            row['sim_max_abs_sse_mm'] = 0.005
+        tables.setdefault(case.table, []).append(row)
+    return tables
+
+
+def test_every_claim_holds_on_the_papers_own_figures():
+    claims = pn.evaluate_claims(paper_as_simulation())
+    assert len(claims) == 12
+    assert [c['id'] for c in claims if not c['held']] == []
+    assert sum(c['named_in_issue'] for c in claims) == 6
+    avg = next(c for c in claims if c['id'] == 'overall_average')['sim_average_mm']
+    assert avg['smcl'] == pytest.approx(0.51, abs=0.005)      # the paper's 70-test averages
+    assert avg['smcn'] == pytest.approx(0.42, abs=0.005)
+
+
+def test_claims_follow_the_figures_not_a_script():
+    swapped = paper_as_simulation({('I', tr, 'smcn'): 1.0 for tr in pn.TRAJECTORIES})
+    held = {c['id']: c['held'] for c in pn.evaluate_claims(swapped)}
+    assert not held['smcn_better_nominal']
+    heavy_equal = paper_as_simulation({('II', 'sine_0.5Hz', 'smcn'): 0.30,
+                                         ('II', 'cycloidal', 'smcn'): 0.24})
+    held = {c['id']: c['held'] for c in pn.evaluate_claims(heavy_equal)}
+    assert not held['heavy_hurts_smcn_more'] and held['light_hurts_smcl_more']
+    partial = {k: v for k, v in paper_as_simulation().items() if k in ('I', 'IV')}
+    ids = {c['id'] for c in pn.evaluate_claims(partial)}
+    assert 'smcn_better_nominal' in ids and 'heavy_hurts_smcn_more' not in ids
+
+
+def test_scenario_writes_the_report_the_issue_asks_for(tmp_path):
+    out = tmp_path / 'tables'
+    proc = subprocess.run([sys.executable, str(SCRIPT), '--out', str(out), '--repetitions', '2',
+                           '--tables', 'I,IV', '--no-graph', '--no-plots'],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rep = json.loads((out / 'report.json').read_text())
+    assert set(rep['tables']) == {'I', 'IV'}
+    assert len(rep['tables']['I']) == 8 and len(rep['tables']['IV']) == 4
+    for row in rep['tables']['I'] + rep['tables']['IV']:
+        assert ROW_KEYS <= set(row)
+        assert row['sim_mean_mm'] > 0 and len(row['sim_tests_mm']) == 2
+    assert rep['tables']['IV'][0]['orientation'] == 'vertical'
+    assert rep['claims'] and all({'claim', 'held', 'reason'} <= set(c) for c in rep['claims'])
+    assert all(isinstance(c['held'], bool) and c['reason'] for c in rep['claims'])
+    md = (out / 'report.md').read_text()
+    assert '## Table I:' in md and '## Table IV:' in md and '| paper mean |' in md
+    assert (out / 'tables' / 'table_IV.md').read_text().startswith('## Table IV:')
+    assert 'claims held' in proc.stdout
+
+
+def test_scenario_refuses_bad_arguments(tmp_path):
+    for extra in (['--tables', 'VII'], ['--repetitions', '0']):
+        proc = subprocess.run([sys.executable, str(SCRIPT), '--out', str(tmp_path / 'x'),
+                               *extra], capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 2 and 'error' in proc.stderr
+    full = tmp_path / 'full'
+    full.mkdir()
+    (full / 'keep.txt').write_text('precious')
+    proc = subprocess.run([sys.executable, str(SCRIPT), '--out', str(full)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and 'not empty' in proc.stderr
+    assert (full / 'keep.txt').read_text() == 'precious'
