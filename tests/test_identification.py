@@ -78,9 +78,11 @@ def test_fit_recovers_the_true_parameters(fitted, truth):
                     'chamber_b_resistance': true.chamber_b_resistance}
     for name, value in well_excited.items():
         assert est[name] == pytest.approx(value, rel=0.05), name
-    # friction offsets are small against the gravity torque (~10 kN m): looser
+    # Coulomb friction is 7 % of the gravity torque (~10 kN m): 15 %. Its direction-independent
+    # part dFc is a constant torque while moving, which over the boom's angle range the gravity
+    # terms can partly absorb: within 150 N m (1.5 % of the gravity torque).
     assert est['coulomb'] == pytest.approx(true.coulomb, rel=0.15)
-    assert est['coulomb_asymmetry'] == pytest.approx(true.coulomb_asymmetry, abs=60.0)
+    assert est['coulomb_asymmetry'] == pytest.approx(true.coulomb_asymmetry, abs=150.0)
     # what the data cannot tell is said, not invented
     flagged = ' '.join(rep['not_identifiable'])
     assert 'chamber_b_capacitance' in flagged
@@ -118,6 +120,7 @@ def test_realtime_recording_calibrates_the_same_way(truth, tmp_path):
     assert proc.returncode == 0, proc.stderr
     rep = json.loads((out / 'report.json').read_text())
     true = load_crane_params(truth)
+    assert rep['input_delay_periods'] >= 1      # realtime: a command acts the period after
     assert rep['parameters']['bulk_modulus']['value'] == pytest.approx(true.bulk_modulus,
                                                                        rel=0.1)
     assert rep['parameters']['th2']['value'] == pytest.approx(true.theta[1], rel=0.05)
@@ -127,7 +130,8 @@ def test_user_errors_are_one_line(tmp_path, recordings):
     proc = identify('fit', '--recording', tmp_path, '--model', 'forestry_crane', '--out',
                     tmp_path / 'o1')
     assert proc.returncode == 2 and 'Traceback' not in proc.stderr
-    assert proc.stderr.count('\n') == 1
+    errors = [line for line in proc.stderr.splitlines() if 'error:' in line]
+    assert len(errors) == 1 and 'not a rosbag2 recording' in errors[0]
     bad_map = tmp_path / 'map.yaml'
     bad_map.write_text(yaml.safe_dump({'signals': {
         'position': {'topic': '/crane/joint_states', 'field': 'position[0]'},

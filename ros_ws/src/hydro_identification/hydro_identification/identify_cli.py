@@ -48,6 +48,33 @@ def load_uniform(recording: Path, map_file: Path | None, model, period: float | 
     return sigset.resample(period=period)
 
 
+def shift_input(u: np.ndarray, delay: int) -> np.ndarray:
+    """The command applied at sample k is the one recorded ``delay`` samples earlier."""
+    if delay <= 0:
+        return u
+    return np.concatenate([np.full(delay, u[0]), u[:-delay]])
+
+
+def estimate_input_delay(model, params, cond, period, window, max_delay: int = 4) -> int:
+    """Samples between a recorded command's stamp and its effect on the machine.
+
+    In lockstep the plant applies the command answering stamp k over period k (delay 0); in
+    realtime, and on real machines, it takes effect one or more periods later. The delay is
+    the shift of the recorded command that best explains chamber A's pressure with the given
+    parameters (simulation error over windows), tried from 0 to ``max_delay`` periods.
+    """
+    costs = []
+    for d in range(max_delay + 1):
+        c = dict(cond, u=shift_input(cond['u'], d))
+        sim = model.simulator(params, c, period, window)
+        out = sim.simulate([], np.zeros((1, 0)))
+        meas = sim.measured({'chamber_a_pressure': cond['pa'], 'position': cond['q'],
+                             'chamber_b_pressure': cond['pb']})
+        costs.append(float(np.mean((out['chamber_a_pressure'][0]
+                                    - meas['chamber_a_pressure']) ** 2)))
+    return int(np.argmin(costs))
+
+
 def simulate_all(model, params, cond, period, window):
     sim = model.simulator(params, cond, period, window)
     out = sim.simulate([], np.zeros((1, 0)))
@@ -80,6 +107,9 @@ def cmd_fit(args) -> int:
     say(f'{len(uni.t)} samples at {1 / uni.period:.0f} Hz; conditioning ({args.smoother})')
     cond = model.condition(est, params, args.smoother)
     period = est.period
+    delay = estimate_input_delay(model, params, cond, period, args.window)
+    cond['u'] = shift_input(cond['u'], delay)
+    say(f'input delay: {delay} period(s) between a command\'s stamp and its effect')
     if args.method == 'paper':
         if not hasattr(model, 'procedure'):
             raise UserError(f'model {model.name} has no paper procedure; use --method output-error')
@@ -114,7 +144,11 @@ def cmd_fit(args) -> int:
     for label, part in (('estimation', est), ('validation', val)):
         if part is None or len(part.t) < 100:
             continue
-        c = cond if part is est else model.condition(part, params, args.smoother)
+        if part is est:
+            c = cond
+        else:
+            c = model.condition(part, params, args.smoother)
+            c['u'] = shift_input(c['u'], delay)
         sim, meas, nominal, calibrated = _fit_section(model, params, new_params, c, period,
                                                       args.window)
         fits[label] = {'nominal': rep.fit_metrics(meas, nominal),
@@ -131,6 +165,7 @@ def cmd_fit(args) -> int:
               'params_file': 'params.yaml', 'nominal_params': str(args.params or 'packaged'),
               'parameters': parameters, 'not_identifiable': flags, 'fit': fits,
               'window_s': args.window, 'smoother': args.smoother,
+              'input_delay_periods': delay,
               'data_quality': uni.quality, 'samples': len(uni.t), 'period_s': uni.period,
               'plots': plots, 'wall_time_s': time.perf_counter() - t_start, **extra}
     rep.write_report(out, report, fit_markdown(report))
@@ -145,7 +180,9 @@ def fit_markdown(r: dict) -> str:
     lines = [f"# Calibration of {r['model']}", '',
              f"Recording `{r['recording']}`, method `{r['method']}`, {r['samples']} samples at "
              f"{1 / r['period_s']:.0f} Hz, simulation windows of {r['window_s']} s started from "
-             f"the measured state, smoother `{r['smoother']}`. Wall time {r['wall_time_s']:.1f} s.",
+             f"the measured state, smoother `{r['smoother']}`, recorded command shifted by "
+             f"{r['input_delay_periods']} period(s) to when it acted. Wall time "
+             f"{r['wall_time_s']:.1f} s.",
              '', '## Parameters', '',
              '| parameter | estimate | std. error | 95 % interval | nominal | identifiable |',
              '|---|---|---|---|---|---|']
@@ -174,12 +211,15 @@ def cmd_validate(args) -> int:
     say(f'reading {args.recording}')
     uni = load_uniform(args.recording, args.map, model)
     cond = model.condition(uni, params, args.smoother)
+    delay = estimate_input_delay(model, params, cond, uni.period, args.window)
+    cond['u'] = shift_input(cond['u'], delay)
     sim, meas, simulated = simulate_all(model, params, cond, uni.period, args.window)
     metrics = rep.fit_metrics(meas, simulated)
     plot = rep.plot_signals(out, 'validation.png', uni.t[sim.used], meas,
                             {'model': simulated}, model.units, f'{model.name}: validation')
     report = {'model': model.name, 'recording': str(args.recording),
               'params_file': str(args.params), 'fit': metrics, 'window_s': args.window,
+              'input_delay_periods': delay,
               'data_quality': uni.quality, 'samples': len(uni.t), 'plots': [plot]}
     md = [f"# Validation of {model.name}", '', f"Recording `{args.recording}`, parameters "
           f"`{args.params}`, windows of {args.window} s.", '']

@@ -40,9 +40,10 @@ class CraneAdapter:
         return Measurement(stamp_ns=stamp_ns, position=[q], velocity=[], effort=[force],
                            pressures=pressures, torque=[torque])
 
-    def step(self, t: float, command: list[float]) -> None:
+    def step(self, t: float, command: list[float], elapsed: float | None = None) -> None:
+        """Integrate one period (``elapsed`` s of wall time in realtime, else the period)."""
         tau = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        self.model.step_one(command[0], tau)
+        self.model.step_one(command[0], tau, elapsed)
 
     def true_state(self) -> dict[str, float]:
         s = self.model.states[0]
@@ -88,9 +89,10 @@ class PneumaticAdapter:
         return Measurement(stamp_ns=stamp_ns, position=[y], velocity=[],
                            effort=[self.model.piston_force()], pressures=pressures)
 
-    def step(self, t: float, command: list[float]) -> None:
+    def step(self, t: float, command: list[float], elapsed: float | None = None) -> None:
+        """Integrate one period (``elapsed`` s of wall time in realtime, else the period)."""
         f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        self.model.step_one(command[0], f)
+        self.model.step_one(command[0], f, elapsed)
 
     def true_state(self) -> dict[str, float]:
         s = self.model.states[0]

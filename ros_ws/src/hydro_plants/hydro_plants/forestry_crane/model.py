@@ -99,12 +99,18 @@ class ForestryCrane:
         self.time += self.control_period
         return self.states
 
-    def step_one(self, u: float, tau_ext: float = 0.0) -> None:
+    def step_one(self, u: float, tau_ext: float = 0.0, dt: float | None = None) -> None:
         """:meth:`step` for batch member 0 with plain floats (the plant node's hot path)."""
         u = -1.0 if u < -1.0 else (1.0 if u > 1.0 else u)
-        k.rk4_period(self.states[0], u, tau_ext, self.vector[0], self.control_period,
-                     self.substeps)
-        self.time += self.control_period
+        if dt is None or dt == self.control_period:
+            k.rk4_period(self.states[0], u, tau_ext, self.vector[0], self.control_period,
+                         self.substeps)
+            self.time += self.control_period
+            return
+        # realtime: integrate the wall time that really passed, same substep size
+        nsub = max(1, int(math.ceil(self.substeps * dt / self.control_period)))
+        k.rk4_period(self.states[0], u, tau_ext, self.vector[0], dt, nsub)
+        self.time += dt
 
     def force_torque(self) -> tuple[float, float]:
         """(cylinder force N (A8), joint torque N m (A5)) of batch member 0."""

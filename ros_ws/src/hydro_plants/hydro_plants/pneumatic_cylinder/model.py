@@ -11,6 +11,8 @@ valve against the paper's n0 = 926.8, d1 = 405.8, d2 = 17.27.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -131,13 +133,19 @@ class PneumaticCylinder:
         self.time += self.control_period
         return self.states
 
-    def step_one(self, u: float, f_ext: float = 0.0) -> None:
+    def step_one(self, u: float, f_ext: float = 0.0, dt: float | None = None) -> None:
         """:meth:`step` for batch member 0 with plain floats (the plant node's hot path)."""
         umax = self.vector[0, k.UMAX]
         u = -umax if u < -umax else (umax if u > umax else u)
-        k.rk4_period(self.states[0], u, f_ext, self.vector[0], self.control_period,
-                     self.substeps)
-        self.time += self.control_period
+        if dt is None or dt == self.control_period:
+            k.rk4_period(self.states[0], u, f_ext, self.vector[0], self.control_period,
+                         self.substeps)
+            self.time += self.control_period
+            return
+        # realtime: integrate the wall time that really passed, same substep size
+        nsub = max(1, int(math.ceil(self.substeps * dt / self.control_period)))
+        k.rk4_period(self.states[0], u, f_ext, self.vector[0], dt, nsub)
+        self.time += dt
 
     def piston_force(self) -> float:
         """pa Aa - pb Ab of batch member 0, N (the actuator force, without F_l)."""
