@@ -131,7 +131,8 @@ def main(argv=None) -> int:
             diff = abs(g['rmse_mm'] - ref['rmse_mm'])
             graph = {'case': GRAPH_CASE.label, 'seed': args.seed, 'graph_rmse_mm': g['rmse_mm'],
                      'inprocess_rmse_mm': ref['rmse_mm'], 'difference_mm': diff,
-                     'samples': g['samples'], 'same': diff <= 1e-9}
+                     'samples': g['samples'], 'complete_recording': g['complete'],
+                     'same': diff <= 1e-9}
             if not graph['same']:
                 print(f'tables: node graph RMSE {g["rmse_mm"]:.6f} mm differs from in-process '
                       f'{ref["rmse_mm"]:.6f} mm', file=sys.stderr)

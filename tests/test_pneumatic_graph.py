@@ -23,7 +23,7 @@ def test_graph_case_gives_the_in_process_tracking_error(tmp_path):
     s = graph['plant_summary']
     assert s['finished'] and s['periods'] == 1500 and s['control_rate_hz'] == 500.0
     assert s['supervisor']['missed_periods'] == 0 and s['late_commands'] == 0
-    assert graph['samples'] == 1500
+    assert graph['samples'] == 1500 and graph['complete']
     assert graph['rmse_mm'] == pytest.approx(local['rmse_mm'], rel=1e-12, abs=1e-12)
     assert local['rmse_mm'] > 0.01                       # a real tracking error, not zero
     d = load_run(tmp_path / 'graph' / 'bag', pn.MACHINE)

@@ -231,6 +231,7 @@ class PlantNode(Node):
         period = self.period_ns / 1e9
         status_every = max(1, int(round(self.status_period * self.rate)))
         ages = self.rt['command_age_s']
+        last_ns = None
         next_t = time.perf_counter()
         while rclpy.ok() and (n is None or self.k < n):
             next_t += period
@@ -246,13 +247,17 @@ class PlantNode(Node):
                 if lateness > 10 * period:   # far behind: re-anchor instead of bursting
                     next_t = time.perf_counter()
             now_ns = self.get_clock().now().nanoseconds
+            # integrate the time that really passed (capped), so the stamps and the physics
+            # agree even when a tick is late
+            elapsed = period if last_ns is None else min(10 * period, (now_ns - last_ns) / 1e9)
+            last_ns = now_ns
             values = None
             if self.new_command and self.latest is not None:
                 values = self.latest[1]
                 ages.append((now_ns - self.latest[0]) / 1e9)
                 self.new_command = False
             command = self.supervisor.command_for_period(self.k * period, values)
-            self.adapter.step(self.k * period, command)
+            self.adapter.step(self.k * period, command, elapsed)
             self.k += 1
             self.publish_measurement(now_ns)
             if self.k % status_every == 0:
@@ -262,6 +267,21 @@ class PlantNode(Node):
             if not self.adapter.finite():
                 self.failure = f'model state became non-finite at period {self.k}'
                 return
+
+    def wait_for_acks(self, timeout_s: float = 5.0) -> bool:
+        """Before exiting, wait (at most ``timeout_s``) until every reliable subscriber has
+        acknowledged what was published: a slow recorder would otherwise lose the samples
+        still in flight when this process (and its DDS writers) goes away."""
+        from rclpy.duration import Duration
+        deadline = time.monotonic() + timeout_s
+        pubs = [self.pub_clock, self.pub_js, *self.pub_p.values(), self.pub_tq, self.pub_status]
+        ok = True
+        for pub in pubs:
+            if pub is None:
+                continue
+            left = deadline - time.monotonic()
+            ok = pub.wait_for_all_acked(Duration(nanoseconds=int(max(0.0, left) * 1e9))) and ok
+        return ok
 
     # --- summary ----------------------------------------------------------------------
     def summary(self) -> dict:
@@ -324,6 +344,8 @@ def main(argv: list[str] | None = None) -> int:
                 node.publish_status(node.k * node.period_ns, 'finished')
                 log.info(f'finished {node.k} periods in {wall:.2f} s wall '
                          f'({node.k / max(wall, 1e-9):.0f} periods/s)')
+                if not node.wait_for_acks():
+                    log.warning('not every subscriber acknowledged the last messages')
     except ParameterError as exc:
         print(f'plant_node: bad parameters: {exc}', file=sys.stderr)
         code = EXIT_BAD_PARAMS

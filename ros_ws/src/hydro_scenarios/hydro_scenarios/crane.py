@@ -1,13 +1,19 @@
-"""The forestry crane node set of one closed-loop run, shared by the crane scenarios.
+"""The node set of one closed-loop run, shared by the crane scenarios (:func:`run_crane`) and,
+through :func:`run_machine`, by those of any other machine (the pneumatic cylinder).
 
 Starts recorder, plant, reference and controller(s) as separate processes (see
-:mod:`hydro_scenarios.orchestration`), waits for the plant to finish, stops the rest, then writes the run
-report (``report.json``, ``report.md``, plots) from the recording.
+:mod:`hydro_scenarios.orchestration`), waits for the plant to finish (it waits until its
+subscribers have acknowledged its last messages), stops the recorder first so that it drains
+what the controllers and the reference still hold for it, then the rest; the scenario then
+writes the run report (``report.json``, ``report.md``, plots) from the recording.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
+import subprocess
 import sys
 import time
 from datetime import datetime
@@ -56,6 +62,18 @@ def prepare_out(out: Path | None, kind: str) -> Path:
         raise ScenarioError(f'run folder {out} exists and is not empty; choose another --out')
     out.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def stop_first(child, timeout: float = 15.0) -> None:
+    """SIGINT one child of a node set and wait for it to exit (its exit is expected)."""
+    if child.proc.poll() is not None:
+        return
+    child.may_exit = True
+    try:
+        os.killpg(child.proc.pid, signal.SIGINT)
+        child.proc.wait(timeout=timeout)
+    except (ProcessLookupError, PermissionError, subprocess.TimeoutExpired):
+        pass
 
 
 def controller_params(args, family: str, controller_id: str, params_file: str = '',
@@ -148,6 +166,10 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
         nodes.wait(timeout=120 + 30 * args.duration, progress=progress)
         if not quiet and sys.stderr.isatty():
             print(file=sys.stderr)
+        if record:
+            # the recorder first, while the controllers and the reference still run: it
+            # drains what their (reliable) writers still hold for it, then closes the bag
+            stop_first(nodes.child('recorder'))
     finally:
         nodes.stop()
     rec = next((c for c in nodes.children if c.name == 'recorder'), None)

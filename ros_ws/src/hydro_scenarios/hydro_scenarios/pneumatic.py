@@ -234,6 +234,7 @@ def run_case_graph(case: Case, seed: int, out: Path, base: Any = None, rate: flo
         result.update(case_metrics(case.trajectory, d.t, d.position - d.reference, d.command,
                                    params.command_range))
         result['samples'] = int(len(d.t))
+        result['complete'] = result['samples'] == summary['periods']
     return result
 
 
@@ -377,10 +378,12 @@ def evaluate_claims(tables: dict[str, list[dict[str, Any]]]) -> list[dict[str, A
             f"simulated vertical vs horizontal cycloidal: SMCL {_pct(cyc['smcl'])}, SMCN "
             f"{_pct(cyc['smcn'])}. "
             + ('' if held else
-               'Lower friction (factor friction.vertical_scale) helps both laws alike here; '
-               'gravity is a constant load that both reject. The paper\'s opposite sign for '
-               'SMCN would need an effect SMCN is sensitive to and SMCL is not, e.g. a valve '
-               'table error at the asymmetric chamber pressures that hold the load vertically.'),
+               ('SMCN\'s part is reproduced (it works at the asymmetric chamber pressures that '
+                'hold the load, where its dwells hunt more), SMCL\'s is not: '
+                if cyc['smcn'] > 0 else '')
+               + 'the lower vertical friction (friction.vertical_scale, an assumed 0.8) and '
+               'the constant gravity load change the stick-slip at the dwells differently from '
+               'the rig, whose friction drop is unknown.'),
             issue=True)
     cyc_rows = [r for t in tables.values() for r in t if r['trajectory'] == 'cycloidal']
     if cyc_rows:
