@@ -195,6 +195,14 @@ def test_adapter_is_what_the_plant_node_drives(params):
     assert m.effort[0] == pytest.approx(a.params.moving_mass * 9.81, rel=1e-3)  # holds gravity
     a.step(0.0, [1.0])
     assert a.finite() and a.true_state()['chamber_a_pressure'] > 0
+    pushed = make_adapter('pneumatic_cylinder', params_file=None, preset='horizontal_5.8kg',
+                          control_period=2e-3, seed=0, load='constant:torque=120')
+    held = make_adapter('pneumatic_cylinder', params_file=None, preset='horizontal_5.8kg',
+                        control_period=2e-3, seed=0, load='constant:torque=60')
+    for i in range(100):        # an external force on the slide (N): 120 N breaks it away
+        pushed.step(i * 2e-3, [0.0])
+        held.step(i * 2e-3, [0.0])
+    assert pushed.true_state()['position'] > 1e-3 and held.true_state()['position'] == 0.0
     # test-to-test friction: drawn from the seed when the file asks for it
     spread = params.replace(test_to_test_std=0.05)
     f = [PneumaticAdapter(None, None, 2e-3, seed=s, params=spread).params.friction_factor
