@@ -112,7 +112,9 @@ def test_validation_on_another_manoeuvre(fitted, recordings, tmp_path):
 
 
 def test_realtime_recording_calibrates_the_same_way(truth, tmp_path):
-    run_crane(crane_args(plant_params=str(truth), mode='realtime', duration=30.0),
+    # 500 Hz: realtime with four Python processes on a shared 2-core machine keeps its
+    # deadlines far better than at 1 kHz (the run's own report counts the misses)
+    run_crane(crane_args(plant_params=str(truth), mode='realtime', duration=30.0, rate=500.0),
               tmp_path / 'rt', [{'family': 'excitation', 'id': 'excitation'}], quiet=True)
     out = tmp_path / 'fit'
     proc = identify('fit', '--recording', tmp_path / 'rt' / 'bag', '--model', 'forestry_crane',

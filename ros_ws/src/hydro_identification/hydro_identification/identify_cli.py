@@ -198,10 +198,28 @@ def fit_markdown(r: dict) -> str:
     rows = {f'{part} / {m}': v for part, f in r['fit'].items() for m, v in f.items()}
     lines += rep.metrics_table(rows)
     lines += ['', '## Data quality', '']
-    for sig, q in r['data_quality'].items():
-        lines.append(f'- {sig}: ' + ', '.join(f'{k} {v}' for k, v in q.items()))
+    lines += quality_lines(r['data_quality'])
     lines += ['', '## Plots', ''] + [f'![{p}]({p})' for p in r['plots']]
     return '\n'.join(lines) + '\n'
+
+
+def quality_lines(quality: dict) -> list[str]:
+    """Data-quality bullets; gap lists summarised (count, total, longest)."""
+    out = []
+    for sig, q in quality.items():
+        parts = []
+        for k, v in q.items():
+            if k == 'gaps' and isinstance(v, list):
+                if v:
+                    lengths = [b - a for a, b in v]
+                    parts.append(f'{len(v)} gaps ({sum(lengths):.3f} s in all, longest '
+                                 f'{max(lengths) * 1e3:.1f} ms at t = {v[lengths.index(max(lengths))][0]:.3f} s)')
+                else:
+                    parts.append('no gaps')
+            else:
+                parts.append(f'{k} {v}')
+        out.append(f'- {sig}: ' + ', '.join(parts))
+    return out
 
 
 def cmd_validate(args) -> int:
