@@ -247,6 +247,105 @@ def cmd_validate(args) -> int:
     return EXIT_OK
 
 
+def recorded_mode(recording: Path, model) -> str:
+    """'lockstep'/'realtime' from our plant's status topic, '' for foreign recordings."""
+    try:
+        from hydro_identification.bag import open_recording
+        from hydro_msgs_py.interfaces import machine_interface
+        rec = open_recording(recording)
+        topic = machine_interface(model.name).plant_status
+        if topic not in rec.topics:
+            return ''
+        for _, _, msg in rec.messages(topic):
+            for kv in msg.status[0].values:
+                if kv.key == 'mode':
+                    return kv.value
+            break
+    except Exception:   # a foreign or odd recording: no protocol knowledge
+        return ''
+    return ''
+
+
+def cmd_diagnose(args) -> int:
+    from hydro_identification.diagnosis import Candidate, Diagnoser, describe
+    t_start = time.perf_counter()
+    model = ident_model(args.model)
+    out = _prepare_out(args.out)
+    params = model.load_params(args.params)
+    say(f'reading {args.recording}')
+    uni = load_uniform(args.recording, args.map, model)
+    if len(uni.t) < 2000:
+        raise UserError(f'the record is too short for a diagnosis: {len(uni.t)} samples')
+    cond = model.condition(uni, params, args.smoother)
+    mode = recorded_mode(args.recording, model)
+    delay = 1 if mode == 'realtime' else 0   # the plant applies a realtime command one tick later
+    cond['u'] = shift_input(cond['u'], delay)
+    sim = model.simulator(params, cond, uni.period, args.window)
+    meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
+                         'chamber_b_pressure': cond['pb']})
+    if args.signals:
+        keep = args.signals.split(',')
+        meas = {k: v for k, v in meas.items() if k in keep}
+    candidates = model.candidates(params)
+    dg = Diagnoser(sim, meas, cond['u'], cond['qd'], min_delta_bic=args.min_delta_bic,
+                   progress=say)
+    res = dg.run(candidates, max_effects=args.max_effects)
+    found = res['effects']
+    augmented = model.with_values(params, res['fixed'])
+    model.write_params(augmented, out / 'augmented_params.yaml',
+                       f'# Augmented by hydro-identify diagnose from {args.recording} on '
+                       f'{datetime.now():%Y-%m-%d %H:%M}')
+    missing = [{'name': c.name, 'location': c.location,
+                'parameters': {n: v for n, v in zip(c.param_names, c.values)},
+                'units': dict(zip(c.param_names, c.units)),
+                'evidence': {'delta_bic': c.delta_bic, 'criterion': 'BIC',
+                             'effective_samples': res['n_eff']},
+                'gap_after_adding': c.gap, 'sentence': describe(c)} for c in found]
+    recal = [{'name': c.name, 'parameters': dict(zip(c.param_names, c.values)),
+              'delta_bic': c.delta_bic} for c in res['recalibrations']]
+    report = {'model': model.name, 'recording': str(args.recording),
+              'gap_before': res['gap_before'], 'gap_after': res['gap_after'],
+              'missing_effects': missing, 'recalibrated': recal,
+              'augmented_params': 'augmented_params.yaml', 'verdict': (
+                  '; '.join(m['sentence'] for m in missing) if missing
+                  else 'no significant missing effect'),
+              'rounds': res['rounds'], 'mode': mode or 'unknown', 'input_delay_periods': delay,
+              'window_s': args.window, 'wall_time_s': time.perf_counter() - t_start}
+    # plots: measured vs simulated and residuals, before and after
+    base = sim.simulate([], np.zeros((1, 0)))
+    names = list(res['fixed'])
+    after = sim.simulate(names, np.array([[res['fixed'][n] for n in names]])) if names else base
+    t = uni.t[sim.used]
+    b1 = {k: base[k][0] for k in meas}
+    a1 = {k: after[k][0] for k in meas}
+    plots = [rep.plot_signals(out, 'measured_vs_simulated.png', t, meas,
+                              {'before': b1, 'after': a1}, model.units,
+                              f'{model.name}: measured vs simulated'),
+             rep.plot_signals(out, 'residuals.png', t, {k: meas[k] - b1[k] for k in meas},
+                              {'after': {k: meas[k] - a1[k] for k in meas}}, model.units,
+                              f'{model.name}: residuals before (black) and after')]
+    report['plots'] = plots
+    md = [f'# Diagnosis of {model.name}', '', f"Recording `{args.recording}` ({mode or 'foreign'} "
+          f"recording), nominal parameters `{args.params or 'packaged'}`.", '',
+          f"**Verdict: {report['verdict']}.**", '', '| signal | gap before (NRMSE) | gap after |',
+          '|---|---|---|']
+    md += [f"| {k} | {res['gap_before'][k]:.4f} | {res['gap_after'][k]:.4f} |" for k in meas]
+    for i, rd in enumerate(res['rounds']):
+        md += ['', f'## Round {i + 1}: candidates by evidence (delta BIC; > '
+               f'{args.min_delta_bic:g} needed)', '', '| candidate | kind | delta BIC | '
+               'estimated parameters |', '|---|---|---|---|']
+        md += [f"| {c['name']} | {c['kind']} | {c['delta_bic']:.1f} | " + ', '.join(
+            f'{k} = {v:.4g}' for k, v in c['parameters'].items()) + ' |' for c in rd['ranking']]
+    if recal:
+        md += ['', '## Re-calibrated (not missing effects)', '']
+        md += [f"- {r['name']}: " + ', '.join(f'{k} = {v:.4g}' for k, v in
+                                                r['parameters'].items()) for r in recal]
+    md += ['', '## Plots', ''] + [f'![{p}]({p})' for p in plots]
+    rep.write_report(out, report, '\n'.join(md) + '\n')
+    say(f"verdict: {report['verdict']} ({report['wall_time_s']:.0f} s)")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='hydro-identify', description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -286,6 +385,15 @@ def build_parser() -> argparse.ArgumentParser:
     v = sub.add_parser('validate', help='compare a parameter file with another recording')
     common(v)
     v.set_defaults(func=cmd_validate)
+    g = sub.add_parser('diagnose', help='find the effect the model is missing, add it, '
+                                        'show the gap shrink')
+    common(g)
+    g.add_argument('--max-effects', type=int, default=3, help='effects to add at most')
+    g.add_argument('--min-delta-bic', type=float, default=10.0,
+                   help='evidence an effect needs (BIC decrease, default 10)')
+    g.add_argument('--signals', default='',
+                   help='comma-separated signals to compare (default: all the model outputs)')
+    g.set_defaults(func=cmd_diagnose)
     return ap
 
 

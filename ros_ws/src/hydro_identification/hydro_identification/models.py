@@ -69,11 +69,33 @@ class CraneIdentModel:
     def simulator(self, params, cond: dict, period: float, window_s: float | None):
         from hydro_plants.forestry_crane import kernels as K
         from hydro_plants.forestry_crane.params import INDEX
+        offsets = {'position': (0, INDEX['sensor_bias.offset'])} \
+            if 'sensor_bias.offset' in INDEX else None
         return WindowSimulator(
             K.simulate_batch, params.vector(), INDEX, cond['states'], cond['u'], period,
             params.substeps,
             {'position': lambda s: s[..., 0], 'chamber_a_pressure': lambda s: s[..., 2],
-             'chamber_b_pressure': lambda s: s[..., 3]}, window_s)
+             'chamber_b_pressure': lambda s: s[..., 3]}, window_s, sensor_offsets=offsets)
+
+    # base parameters whose error no effect of the library represents (re-calibration)
+    recalibration = {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))',
+                                                                             0.6, 1.5)}
+
+    def candidates(self, params) -> list:
+        """Every effect of the library plus base-parameter re-calibrations."""
+        from hydro_identification.diagnosis import Candidate
+        from hydro_plants.effects import effects_for
+        out = []
+        for eff in effects_for(self.name).values():
+            ps = eff.parameters
+            out.append(Candidate(eff.name, 'effect', eff.location, [p.field for p in ps],
+                                 [tuple(p.bounds) for p in ps], [p.neutral for p in ps],
+                                 [p.unit for p in ps], [p.name for p in ps]))
+        for name, (unit, lo, hi) in self.recalibration.items():
+            v = self.param_value(params, name)
+            out.append(Candidate(name, 'recalibration', 'model', [name], [(lo * v, hi * v)],
+                                 [v], [unit], [name]))
+        return out
 
     def procedure(self, params, cond, period, progress: Callable[[str], None]):
         from hydro_identification.crane_procedure import calibrate

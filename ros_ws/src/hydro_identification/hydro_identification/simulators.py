@@ -39,7 +39,8 @@ class WindowSimulator:
     def __init__(self, kernel, base_vector: np.ndarray, index: dict[str, int],
                  states: np.ndarray, u: np.ndarray, period: float, substeps: int,
                  outputs: OutputFns, window_s: float | None = 2.0,
-                 derived: Callable[[np.ndarray, list[str]], None] | None = None):
+                 derived: Callable[[np.ndarray, list[str]], None] | None = None,
+                 sensor_offsets: dict[str, tuple[int, int]] | None = None):
         self.kernel = kernel
         self.base = np.asarray(base_vector, dtype=np.float64)
         self.index = index
@@ -49,6 +50,9 @@ class WindowSimulator:
         self.substeps = substeps
         self.outputs = outputs
         self.derived = derived
+        # output -> (state index, parameter index) of a sensor offset: the simulated reading
+        # is state + offset, and a window starts from the reading minus the offset
+        self.sensor_offsets = sensor_offsets or {}
         n = len(self.u)
         w = n if not window_s else max(2, int(round(window_s / period)))
         w = min(w, n)
@@ -71,13 +75,18 @@ class WindowSimulator:
         vec = self.vectors(names, values)
         b, nw, w = vec.shape[0], len(self.starts), self.window
         x0 = np.repeat(self.states[self.starts][None], b, axis=0).reshape(b * nw, -1)
-        uu = np.tile(self.u[self.used].reshape(nw, w), (b, 1))
         pv = np.repeat(vec, nw, axis=0)
+        for si, pi in self.sensor_offsets.values():
+            x0[:, si] -= pv[:, pi]
+        uu = np.tile(self.u[self.used].reshape(nw, w), (b, 1))
         tau = np.zeros_like(uu)
         st = self.kernel(np.ascontiguousarray(x0), np.ascontiguousarray(uu), tau,
                          np.ascontiguousarray(pv), self.period, self.substeps)[:, :w]
         st = st.reshape(b, nw * w, st.shape[-1])
-        return {k: f(st) for k, f in self.outputs.items()}
+        out = {k: f(st) for k, f in self.outputs.items()}
+        for k, (_, pi) in self.sensor_offsets.items():
+            out[k] = out[k] + vec[:, pi][:, None]
+        return out
 
     def measured(self, signals: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The measured signals at the samples the simulation covers."""

@@ -1,0 +1,256 @@
+"""Find what a model is missing: rank candidate effects by evidence, add the best, repeat.
+
+The workflow of issue 4, on a recording and a nominal model:
+
+1. simulate the nominal model on the recorded inputs (windows from the measured state) and
+   measure the gap per signal (NRMSE);
+2. for every candidate effect of the machine's effects library (:mod:`hydro_plants.effects`)
+   and for corrections of the base parameters that no effect represents, fit its parameters
+   by output error on the recorded inputs (a batched grid over the bounds, then local least
+   squares), and score it with the Bayesian information criterion
+   ``BIC = N_eff ln(SSR / N_eff) + k ln N_eff``, with ``N_eff`` the number of independent
+   residual samples (record length / residual correlation length), so that an extra
+   parameter must pay for itself; the residual signature (direction dependence, amplitude
+   dependence, lag against the command) is reported beside each candidate;
+3. name the best-supported effect, where it acts and its size in physical units;
+4. add it to the model and re-calibrate it with the output-error tool (jointly with the base
+   parameters), re-simulate;
+5. repeat while the best candidate lowers BIC by more than ``min_delta_bic`` (10: "very
+   strong" evidence in Kass & Raftery's scale) and the gap by more than ``min_gain``; when
+   nothing passes, "no significant missing effect".
+
+A base-parameter correction that wins is applied as re-calibration, never reported as a
+missing effect, so a model whose parameters are merely off is re-calibrated, not augmented.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import least_squares
+
+
+@dataclass
+class Candidate:
+    name: str
+    kind: str                      # 'effect' or 'recalibration'
+    location: str
+    fields: list[str]
+    bounds: list[tuple[float, float]]
+    start: list[float]
+    units: list[str]
+    param_names: list[str]
+    values: list[float] = field(default_factory=list)
+    ssr: float = math.inf
+    bic: float = math.inf
+    delta_bic: float = 0.0
+    gap: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        return {'name': self.name, 'kind': self.kind, 'location': self.location,
+                'parameters': {n: v for n, v in zip(self.param_names, self.values)},
+                'units': dict(zip(self.param_names, self.units)),
+                'delta_bic': self.delta_bic, 'gap': self.gap}
+
+
+def correlation_length(r: np.ndarray) -> int:
+    """Samples until the residual's autocorrelation first drops below 1/e (>= 1)."""
+    r = np.asarray(r, dtype=float) - np.mean(r)
+    n = len(r)
+    if n < 8 or not np.any(r):
+        return 1
+    f = np.fft.rfft(r, 2 * n)
+    ac = np.fft.irfft(f * np.conj(f))[:n]
+    ac /= ac[0]
+    below = np.nonzero(ac < 1 / math.e)[0]
+    return int(below[0]) if below.size else n
+
+
+class Diagnoser:
+    """Runs the search on one conditioned experiment.
+
+    ``simulator`` is a :class:`~hydro_identification.simulators.WindowSimulator` whose index
+    knows every effect field; ``measured`` the measured outputs at the simulated samples.
+    """
+
+    def __init__(self, simulator, measured: dict[str, np.ndarray], u: np.ndarray,
+                 velocity: np.ndarray, min_delta_bic: float = 10.0, min_gain: float = 0.02,
+                 progress: Callable[[str], None] = lambda m: None):
+        self.sim = simulator
+        self.meas = measured
+        self.u = np.asarray(u)[simulator.used]
+        self.qd = np.asarray(velocity)[simulator.used]
+        self.min_delta_bic = min_delta_bic
+        self.min_gain = min_gain
+        self.say = progress
+        self.scale = {k: max(float(np.std(v)), 1e-12) for k, v in measured.items()}
+        self.fixed_names: list[str] = []
+        self.fixed_values: list[float] = []
+        self.fixed_bounds: list[tuple[float, float]] = []
+        base = self._simulate([], np.zeros((1, 0)))
+        res = self._residual_matrix(base)[0]
+        n = len(self.u)
+        lengths = [correlation_length(res[i * n:(i + 1) * n]) for i in range(len(measured))]
+        self.n_eff = max(10.0, len(res) / max(1, int(np.median(lengths))))
+
+    # --- simulation with the effects found so far ------------------------------------
+    def _simulate(self, names: list[str], values: np.ndarray) -> dict[str, np.ndarray]:
+        values = np.atleast_2d(values)
+        b = values.shape[0]
+        fixed = np.repeat(np.array(self.fixed_values, dtype=float)[None, :], b, axis=0)
+        return self.sim.simulate(self.fixed_names + list(names),
+                                 np.concatenate([fixed, values], axis=1))
+
+    def _residual_matrix(self, out: dict[str, np.ndarray]) -> np.ndarray:
+        parts = [(out[k] - self.meas[k][None, :]) / self.scale[k] for k in self.meas]
+        r = np.concatenate(parts, axis=1)
+        return np.where(np.isfinite(r), r, 1e3)
+
+    def ssr(self, names, values) -> np.ndarray:
+        r = self._residual_matrix(self._simulate(names, values))
+        return np.sum(r * r, axis=1)
+
+    def bic(self, ssr: float, k: int) -> float:
+        m = len(self.meas) * len(self.u)
+        # SSR over all samples, rescaled to the independent ones
+        return self.n_eff * math.log(max(ssr, 1e-300) / m) + k * math.log(self.n_eff)
+
+    def gaps(self, names=(), values=()) -> dict[str, float]:
+        out = self._simulate(list(names), np.atleast_2d(np.asarray(values, dtype=float))
+                             if len(names) else np.zeros((1, 0)))
+        g = {}
+        for k, y in self.meas.items():
+            den = np.linalg.norm(y - y.mean())
+            g[k] = float(np.linalg.norm(out[k][0] - y) / den) if den > 0 else math.inf
+        return g
+
+    # --- one candidate -----------------------------------------------------------------
+    def fit_candidate(self, c: Candidate, grid: int = 9) -> Candidate:
+        lo = np.array([b[0] for b in c.bounds], dtype=float)
+        hi = np.array([b[1] for b in c.bounds], dtype=float)
+        axes = []
+        for i in range(len(c.fields)):
+            if lo[i] > 0 and hi[i] / lo[i] > 20:
+                axes.append(np.geomspace(lo[i], hi[i], grid))
+            else:
+                axes.append(np.linspace(lo[i], hi[i], grid))
+        if len(axes) > 1:
+            mesh = np.stack(np.meshgrid(*[a[::2] for a in axes], indexing='ij'), -1)
+            pts = mesh.reshape(-1, len(axes))
+        else:
+            pts = axes[0][:, None]
+        pts = np.vstack([np.array(c.start)[None, :], pts])
+        costs = self.ssr(c.fields, pts)
+        best = pts[int(np.argmin(costs))]
+        span = hi - lo
+
+        def fun(z):
+            x = lo + z * span
+            r = self._residual_matrix(self._simulate(c.fields, x[None, :]))[0]
+            return r
+
+        try:
+            ls = least_squares(fun, (best - lo) / span, bounds=(0.0, 1.0), diff_step=1e-3,
+                               max_nfev=20)
+            x = lo + ls.x * span
+            s = float(ls.fun @ ls.fun)
+            if s > costs.min():
+                x, s = best, float(costs.min())
+        except ValueError:
+            x, s = best, float(costs.min())
+        c.values = [float(v) for v in x]
+        c.ssr = s
+        c.bic = self.bic(s, len(c.fields))
+        return c
+
+    def refine_fixed(self) -> float:
+        """Re-calibrate everything added so far jointly (output error, local) -> SSR."""
+        lo = np.array([b[0] for b in self.fixed_bounds], dtype=float)
+        hi = np.array([b[1] for b in self.fixed_bounds], dtype=float)
+        span = hi - lo
+        names = list(self.fixed_names)
+        keep_names, keep_vals = self.fixed_names, self.fixed_values
+        self.fixed_names, self.fixed_values = [], []
+        try:
+            def fun(z):
+                return self._residual_matrix(self._simulate(names, (lo + z * span)[None, :]))[0]
+            z0 = np.clip((np.array(keep_vals) - lo) / span, 0, 1)
+            r0 = fun(z0)
+            ls = least_squares(fun, z0, bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=15)
+            vals, ssr = list(lo + ls.x * span), float(ls.fun @ ls.fun)
+            if ssr > float(r0 @ r0):
+                vals, ssr = list(keep_vals), float(r0 @ r0)
+        finally:
+            self.fixed_names = keep_names
+        self.fixed_values = [float(v) for v in vals]
+        return ssr
+
+    def signature(self) -> dict:
+        """Features of the current residual: where and how it lives."""
+        out = self._simulate([], np.zeros((1, 0)))
+        feats = {}
+        for k, y in self.meas.items():
+            r = (y - out[k][0]) / self.scale[k]
+            up, down = self.qd > 0.01, self.qd < -0.01
+            small, large = np.abs(self.u) < 0.15, np.abs(self.u) > 0.4
+            lags = range(0, 60, 2)
+            du = np.diff(self.u, prepend=self.u[0])
+            xc = [float(np.corrcoef(du[:len(du) - L], r[L:])[0, 1]) if L else
+                  float(np.corrcoef(du, r)[0, 1]) for L in lags]
+            feats[k] = {
+                'rms': float(np.sqrt(np.mean(r * r))),
+                'mean_lifting': float(r[up].mean()) if up.any() else 0.0,
+                'mean_lowering': float(r[down].mean()) if down.any() else 0.0,
+                'rms_small_command': float(np.sqrt(np.mean(r[small] ** 2))) if small.any() else 0.0,
+                'rms_large_command': float(np.sqrt(np.mean(r[large] ** 2))) if large.any() else 0.0,
+                'lag_of_peak_correlation_samples': int(list(lags)[int(np.nanargmax(np.abs(xc)))]),
+            }
+        return feats
+
+    # --- the loop ----------------------------------------------------------------------
+    def run(self, candidates: list[Candidate], max_effects: int = 3) -> dict:
+        found, recal, rounds = [], [], []
+        gap_before = self.gaps()
+        current_ssr = float(self.ssr([], np.zeros((1, 0)))[0])
+        k_fixed = 0
+        remaining = list(candidates)
+        while remaining and len(found) < max_effects:
+            base_bic = self.bic(current_ssr, k_fixed)
+            sig = self.signature()
+            self.say(f'round {len(rounds) + 1}: testing {len(remaining)} candidates '
+                     f'(gap {", ".join(f"{k} {v:.3f}" for k, v in self.gaps().items())})')
+            scored = []
+            for c in remaining:
+                c = self.fit_candidate(c)
+                c.delta_bic = base_bic - self.bic(c.ssr, k_fixed + len(c.fields))
+                scored.append(c)
+            scored.sort(key=lambda c: -c.delta_bic)
+            best = scored[0]
+            gain = 1.0 - best.ssr / current_ssr if current_ssr > 0 else 0.0
+            rounds.append({'signature': sig, 'ranking': [
+                {'name': c.name, 'kind': c.kind, 'delta_bic': c.delta_bic,
+                 'parameters': dict(zip(c.param_names, c.values))} for c in scored]})
+            if best.delta_bic < self.min_delta_bic or gain < self.min_gain:
+                break
+            self.fixed_names += best.fields
+            self.fixed_values += best.values
+            self.fixed_bounds += best.bounds
+            k_fixed += len(best.fields)
+            current_ssr = min(best.ssr, self.refine_fixed())
+            best.values = [self.fixed_values[self.fixed_names.index(f)] for f in best.fields]
+            best.gap = self.gaps()
+            (found if best.kind == 'effect' else recal).append(best)
+            remaining = [c for c in remaining if c.name != best.name]
+            self.say(f'  best: {best.name} ({best.kind}), delta BIC {best.delta_bic:.1f}')
+        return {'gap_before': gap_before, 'gap_after': self.gaps(), 'effects': found,
+                'recalibrations': recal, 'rounds': rounds, 'n_eff': self.n_eff,
+                'fixed': dict(zip(self.fixed_names, self.fixed_values))}
+
+
+def describe(c: Candidate) -> str:
+    """A sentence a control engineer understands."""
+    parts = [f'{n} {v:.3g} {u}'.strip() for n, v, u in zip(c.param_names, c.values, c.units)]
+    what = c.name.replace('_', ' ')
+    return f'{what} on the {c.location}: ' + ', '.join(parts)
