@@ -51,7 +51,7 @@ def main(argv=None) -> int:
              '| family | RMSE [mrad] | max error [mrad] | settling [s] | chattering [1/s] | '
              'pA oscillation [bar] |', '|---|---|---|---|---|---|']
     for fam, m in rows.items():
-        lines.append(f"| {fam} | {1e3 * m['rmse_rad']:.3f} | {1e3 * m['max_error_rad']:.3f} | "
+        lines.append(f"| {fam} | {1e3 * m['rmse']:.3f} | {1e3 * m['max_error']:.3f} | "
                      f"{m['settling_time_s']:.3f} | {m['chattering_index_per_s']:.3f} | "
                      f"{m.get('pressure_oscillation_pa', float('nan')) / 1e5:.3f} |")
     (out / 'comparison.md').write_text('\n'.join(lines) + '\n')

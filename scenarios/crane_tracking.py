@@ -45,7 +45,7 @@ def main(argv=None) -> int:
                 'mode': args.mode, 'duration_s': args.duration, 'preset': args.preset,
                 'seed': args.seed, 'load': args.load or 'none', 'rate_hz': args.rate})
             m = rep['metrics']
-            print(f"scenario: RMSE {1e3 * m['rmse_rad']:.2f} mrad, max {1e3 * m['max_error_rad']:.2f}"
+            print(f"scenario: RMSE {1e3 * m['rmse']:.2f} mrad, max {1e3 * m['max_error']:.2f}"
                   f" mrad, chattering {m['chattering_index_per_s']:.2f} 1/s")
     except ScenarioError as exc:
         print(f'scenario failed: {exc}', file=sys.stderr)

@@ -40,7 +40,7 @@ def test_readme_main_job_runs_end_to_end():
     try:
         report = json.loads((run / 'report.json').read_text())
         assert report['plant']['periods'] == 10000
-        assert report['metrics']['rmse_rad'] < 0.01
+        assert report['metrics']['rmse'] < 0.01
         for png in ('tracking.png', 'error.png', 'command.png', 'pressures.png'):
             assert (run / png).stat().st_size > 1000
         assert (run / 'bag' / 'metadata.yaml').exists()

@@ -35,6 +35,8 @@ class RunData:
     pressures: dict[str, np.ndarray]
     topic_counts: dict[str, int]
     claims: list[dict]
+    joint: str = 'joint'
+    unit: str = 'rad'
 
 
 def _stamp(msg) -> int:
@@ -80,10 +82,10 @@ def load_run(bag_dir: Path, machine: str = 'forestry_crane') -> RunData:
     counts = {name: info.count for name, info in rec.topics.items()}
     t = (stamps - (stamps[0] if n else 0)) / NS
     return RunData(t, np.array([js[s] for s in stamps]), ref, cmd, src, pressures, counts,
-                   claims)
+                   claims, mi.joints[0], mi.joint_units[0])
 
 
-def compute_metrics(d: RunData) -> dict[str, Any]:
+def compute_metrics(d: RunData, unit: str = 'rad') -> dict[str, Any]:
     ok = ~np.isnan(d.reference)
     e = d.position[ok] - d.reference[ok]
     t = d.t[ok]
@@ -92,9 +94,10 @@ def compute_metrics(d: RunData) -> dict[str, Any]:
     span = float(d.t[-1] - d.t[0]) if len(d.t) > 1 else 1.0
     out: dict[str, Any] = {
         'samples': int(len(d.t)),
-        'rmse_rad': metrics.rmse(e),
-        'max_error_rad': metrics.max_abs_error(e),
-        'settling_band_rad': band,
+        'unit': unit,
+        'rmse': metrics.rmse(e),
+        'max_error': metrics.max_abs_error(e),
+        'settling_band': band,
         'settling_time_s': metrics.settling_time(t, e, band) if band > 0 else 0.0,
         'chattering_index_per_s': metrics.chattering_index(d.command[u_ok], duration=span),
         'command_missing': int((~u_ok).sum()),
@@ -123,13 +126,13 @@ def _plots(d: RunData, out: Path, title: str) -> list[str]:
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(d.t, d.reference, 'k--', lw=1, label='reference')
     ax.plot(d.t, d.position, lw=1, label='measured (encoder)')
-    ax.set(xlabel='time [s]', ylabel='boom angle [rad]', title=f'{title}: tracking')
+    ax.set(xlabel='time [s]', ylabel=f'{d.joint} [{d.unit}]', title=f'{title}: tracking')
     ax.legend()
     ax.grid(alpha=.3)
     save(fig, 'tracking.png')
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(d.t, 1e3 * (d.position - d.reference), lw=0.8)
-    ax.set(xlabel='time [s]', ylabel='error q - q_d [mrad]', title=f'{title}: tracking error')
+    ax.set(xlabel='time [s]', ylabel=f'error [m{d.unit}]', title=f'{title}: tracking error')
     ax.grid(alpha=.3)
     save(fig, 'error.png')
     fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -173,7 +176,7 @@ def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str = 'fo
     report = {
         'scenario': scenario,
         'machine': machine,
-        'metrics': compute_metrics(d),
+        'metrics': compute_metrics(d, d.unit),
         'controllers': sorted({s for s in d.source if s}),
         'swaps': swaps(d),
         'claims': d.claims,
@@ -202,9 +205,9 @@ def render_markdown(r: dict[str, Any]) -> str:
              '| setting | value |', '|---|---|']
     lines += [f'| {k} | {v} |' for k, v in sc.items() if k != 'title']
     lines += ['', '## Tracking', '', '| metric | value |', '|---|---|',
-              f"| RMSE | {1e3 * m['rmse_rad']:.3f} mrad |",
-              f"| max error | {1e3 * m['max_error_rad']:.3f} mrad |",
-              f"| settling time (2 % band, {1e3 * m['settling_band_rad']:.1f} mrad) | "
+              f"| RMSE | {1e3 * m['rmse']:.3f} m{m['unit']} |",
+              f"| max error | {1e3 * m['max_error']:.3f} m{m['unit']} |",
+              f"| settling time (2 % band, {1e3 * m['settling_band']:.1f} m{m['unit']}) | "
               f"{m['settling_time_s']:.3f} s |",
               f"| chattering index (command total variation) | {m['chattering_index_per_s']:.3f} 1/s |"]
     if 'pressure_oscillation_pa' in m:
