@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from hydro_plants.forestry_crane.kernels import READING as _READING
+
 
 def quantise(value: float, resolution: float) -> float:
     """An incremental encoder's reading: the true value floored to whole counts."""
@@ -41,8 +43,13 @@ class CraneSensors:
         return min(self.hi, max(self.lo, value))
 
     def measure(self, state, supply_pressure: float) -> tuple[float, dict[str, float]]:
-        """(encoder angle rad, {'chamber_a', 'chamber_b', 'supply'} in Pa) of one state."""
-        q = quantise(float(state[0]), self.resolution)
+        """(encoder angle rad, {'chamber_a', 'chamber_b', 'supply'} in Pa) of one state.
+
+        The encoder quantises the model's position reading (``state[READING]``: the joint
+        angle after the effects ``backlash`` and ``sensor_bias``, :mod:`hydro_plants.effects`)
+        when the state carries it, else the joint angle ``state[0]``."""
+        q = quantise(float(state[_READING] if len(state) > _READING else state[0]),
+                     self.resolution)
         return q, {'chamber_a': self.pressure(float(state[2])),
                    'chamber_b': self.pressure(float(state[3])),
                    'supply': self.pressure(float(supply_pressure))}

@@ -29,15 +29,31 @@ import math
 import numpy as np
 from numba import njit
 
-# parameter indices (must match params.VECTOR_FIELDS)
+# parameter indices (must match params.VECTOR_FIELDS; tests/test_effects.py checks it)
 TH1, TH2, TH3, TH4, Q3, GRAV = 0, 1, 2, 3, 4, 5
 A_, B_, PHI0, LMIN, STROKE = 6, 7, 8, 9, 10
 AA, AB, VA0, BETA, PS, PT = 11, 12, 13, 14, 15, 16
 KP, KM, CIL, CEL, CB, RB = 17, 18, 19, 20, 21, 22
 FC, DFC, FV, DFV, VEPS = 23, 24, 25, 26, 27
 DPLAM, PREL, KREL, PVAP, KSTOP, CSTOP = 28, 29, 30, 31, 32, 33
-N_PARAMS = 34
-N_STATES = 4
+L2TIP, L3TIP = 34, 35                    # levers of a tip point mass (payload_mass)
+# effects library (hydro_plants.effects), additive terms, neutral = nominal model
+E_FC, E_FV, E_STRIBECK, E_VS, E_DFC = 36, 37, 38, 39, 40
+E_DEADZONE, E_HYSTERESIS, E_SATURATION, E_ASYMMETRY = 41, 42, 43, 44
+E_CIL, E_CEL, E_DELAY, E_BIAS, E_BACKLASH = 45, 46, 47, 48, 49
+E_COMPLIANCE, E_DAMPING, E_SHARE, E_PAYLOAD = 50, 51, 52, 53
+N_PARAMS = 54
+
+# state indices: [q, q', pA, pB] then the states of the effects
+Q, QD, PA, PB = 0, 1, 2, 3
+SPOOL = 4        # valve spool after the hysteresis play (normalised command)
+READING = 5      # position reading before quantisation: backlash play + sensor bias (rad)
+TAU_K = 6        # elastic torque of the structure k (psi - q) (N m, structural_compliance)
+DEFL_RATE = 7    # deflection rate psi' - q' (rad/s, structural_compliance)
+N_STATES = 8
+N_PHYSICAL = 4   # a state with 4 columns is a measurement [q_reading, q', pA, pB]
+
+RIGID_COMPLIANCE = 1.0e-9   # = hydro_plants.effects.RIGID_COMPLIANCE
 
 
 @njit(cache=True)
@@ -55,26 +71,46 @@ def geometry(q, p):
 
 
 @njit(cache=True)
+def rigid_body(p):
+    """th1..th4 of (A2)-(A3) with the payload_mass effect: an extra tip point mass m adds
+    m (l2^2 + l3^2), m l2, m l3, m l2 l3 (as params.rigid_body_constants does)."""
+    m = p[E_PAYLOAD]
+    l2 = p[L2TIP]
+    l3 = p[L3TIP]
+    return (p[TH1] + m * (l2 * l2 + l3 * l3), p[TH2] + m * l2, p[TH3] + m * l3,
+            p[TH4] + m * l2 * l3)
+
+
+@njit(cache=True)
 def inertia(p):
     """M(q3) = th1 + 2 th4 cos q3 (A2)."""
-    return p[TH1] + 2.0 * p[TH4] * math.cos(p[Q3])
+    th1, _, _, th4 = rigid_body(p)
+    return th1 + 2.0 * th4 * math.cos(p[Q3])
 
 
 @njit(cache=True)
 def gravity(q, p):
     """G(q, q3) (A3) and its derivative dG/dq."""
+    _, th2, th3, _ = rigid_body(p)
     g = p[GRAV]
-    gt = g * (p[TH2] * math.cos(q) + p[TH3] * math.cos(q + p[Q3]))
-    gq = -g * (p[TH2] * math.sin(q) + p[TH3] * math.sin(q + p[Q3]))
+    gt = g * (th2 * math.cos(q) + th3 * math.cos(q + p[Q3]))
+    gq = -g * (th2 * math.sin(q) + th3 * math.sin(q + p[Q3]))
     return gt, gq
 
 
 @njit(cache=True)
 def friction(qd, p):
     """Asymmetric Coulomb + viscous friction torque (A4), zero at rest:
-    Fc sgn q' + dFc sgn^2 q' + Fv q' + dFv |q'|, sgn(v) = tanh(v / v_eps)."""
+    Fc sgn q' + dFc sgn^2 q' + Fv q' + dFv |q'|, sgn(v) = tanh(v / v_eps), plus the friction
+    effects: extra Fc (coulomb_friction), Fv (viscous_friction), dFc (friction_asymmetry)
+    and the Stribeck peak (Fs - Fc) exp(-(q'/vs)^2) sgn q' (stribeck_friction)."""
     s = math.tanh(qd / p[VEPS])
-    return p[FC] * s + p[DFC] * s * s + p[FV] * qd + p[DFV] * qd * s
+    f = ((p[FC] + p[E_FC]) * s + (p[DFC] + p[E_DFC]) * s * s + (p[FV] + p[E_FV]) * qd
+         + p[DFV] * qd * s)
+    if p[E_STRIBECK] != 0.0:
+        r = qd / p[E_VS]
+        f += p[E_STRIBECK] * math.exp(-r * r) * s
+    return f
 
 
 @njit(cache=True)
@@ -86,10 +122,11 @@ def signed_sqrt(dp, dp_lam):
 
 @njit(cache=True)
 def valve_flow(u, pa, p):
-    """Flow into chamber A through the valve (A15), m^3/s; u is the clipped spool command."""
+    """Flow into chamber A through the valve (A15), m^3/s; u is the effective spool opening
+    (after :func:`valve_spool`); K- scaled by 1 + valve_asymmetry.ratio."""
     if u >= 0.0:
         return p[KP] * u * signed_sqrt(p[PS] - pa, p[DPLAM])
-    return p[KM] * u * signed_sqrt(pa - p[PT], p[DPLAM])
+    return p[KM] * (1.0 + p[E_ASYMMETRY]) * u * signed_sqrt(pa - p[PT], p[DPLAM])
 
 
 @njit(cache=True)
@@ -97,7 +134,63 @@ def valve_gain(u, pa, p):
     """gA(pA, sgn u) of (A16): QA = gA u (the orifice gain for the direction of u)."""
     if u >= 0.0:
         return p[KP] * signed_sqrt(p[PS] - pa, p[DPLAM])
-    return p[KM] * signed_sqrt(pa - p[PT], p[DPLAM])
+    return p[KM] * (1.0 + p[E_ASYMMETRY]) * signed_sqrt(pa - p[PT], p[DPLAM])
+
+
+@njit(cache=True)
+def leakage(p):
+    """(Cil, Cel): base leakage conductances plus the leakage effects, m^3/(s Pa)."""
+    return p[CIL] + p[E_CIL], p[CEL] + p[E_CEL]
+
+
+@njit(cache=True)
+def valve_spool(u, state, p):
+    """The valve command chain after the dead time: hysteresis play on the spool (updates
+    ``state[SPOOL]``), spool travel limit, spool overlap -> effective opening in [-1, 1]."""
+    r = 0.5 * p[E_HYSTERESIS]
+    if r > 0.0:
+        y = state[SPOOL]
+        if y < u - r:
+            y = u - r
+        elif y > u + r:
+            y = u + r
+        state[SPOOL] = y
+        u = y
+    else:
+        state[SPOOL] = u
+    lim = p[E_SATURATION]
+    if lim < 1.0:
+        if u > lim:
+            u = lim
+        elif u < -lim:
+            u = -lim
+    w = p[E_DEADZONE]
+    if w > 0.0:
+        if u > w:
+            u = u - w
+        elif u < -w:
+            u = u + w
+        else:
+            u = 0.0
+    return u
+
+
+@njit(cache=True)
+def update_reading(state, p):
+    """The position reading after the backlash play of the sensor transmission and the
+    sensor bias: ``state[READING]`` (before the encoder's quantisation)."""
+    q = state[Q]
+    off = p[E_BIAS]
+    r = 0.5 * p[E_BACKLASH]
+    if r > 0.0:
+        y = state[READING] - off
+        if y < q - r:
+            y = q - r
+        elif y > q + r:
+            y = q + r
+        state[READING] = y + off
+    else:
+        state[READING] = q + off
 
 
 @njit(cache=True)
@@ -113,7 +206,10 @@ def end_stop_force(x, xd, p):
 
 @njit(cache=True)
 def rhs(state, u, tau_ext, p, out):
-    """Time derivative of ``state`` = [q, q', pA, pB] into ``out``."""
+    """Time derivative of ``state`` (N_STATES) into ``out``; ``u`` is the effective spool
+    opening. Rigid boom (A1) unless structural_compliance is on: then the two-mass elastic
+    model (cylinder/joint side q with share a of the inertia, boom mass at psi = q + c tau_k).
+    The discrete states SPOOL and READING have zero derivative (updated per substep)."""
     q = state[0]
     qd = state[1]
     pa = state[2]
@@ -121,18 +217,37 @@ def rhs(state, u, tau_ext, p, out):
     x, jac, _ = geometry(q, p)
     xd = jac * qd
     force = pa * p[AA] - pb * p[AB] + end_stop_force(x, xd, p)
-    gt, _ = gravity(q, p)
-    qdd = (jac * force - gt - friction(qd, p) + tau_ext) / inertia(p)
+    c = p[E_COMPLIANCE]
+    if c > RIGID_COMPLIANCE:
+        m = inertia(p)
+        ja = p[E_SHARE] * m
+        jl = m - ja
+        k_s = 1.0 / c
+        ddot = state[DEFL_RATE]
+        tau_s = state[TAU_K] + 2.0 * p[E_DAMPING] * math.sqrt(k_s * ja * jl / m) * ddot
+        gt, _ = gravity(q + c * state[TAU_K], p)
+        qdd = (jac * force - friction(qd, p) - tau_s) / ja
+        psidd = (tau_s - gt + tau_ext) / jl
+        out[TAU_K] = k_s * ddot
+        out[DEFL_RATE] = psidd - qdd
+    else:
+        gt, _ = gravity(q, p)
+        qdd = (jac * force - gt - friction(qd, p) + tau_ext) / inertia(p)
+        out[TAU_K] = 0.0
+        out[DEFL_RATE] = 0.0
     qa = valve_flow(u, pa, p)
     relief = p[KREL] * (pa - p[PREL]) if pa > p[PREL] else 0.0
-    leak_i = p[CIL] * (pa - pb)
+    cil, cel = leakage(p)
+    leak_i = cil * (pa - pb)
     va = p[VA0] + p[AA] * x
     if va < 0.1 * p[VA0]:
         va = 0.1 * p[VA0]
     out[0] = qd
     out[1] = qdd
-    out[2] = p[BETA] / va * (qa - p[AA] * xd - leak_i - p[CEL] * pa - relief)
+    out[2] = p[BETA] / va * (qa - p[AA] * xd - leak_i - cel * pa - relief)
     out[3] = (p[AB] * xd + leak_i - (pb - p[PT]) / p[RB]) / p[CB]
+    out[SPOOL] = 0.0
+    out[READING] = 0.0
 
 
 @njit(cache=True)
@@ -144,55 +259,192 @@ def _project(state, p):
 
 
 @njit(cache=True)
+def _substep(state, u, tau_ext, p, h, work):
+    """One RK4 substep of length h with the (delayed) command u held: valve chain, RK4,
+    vapour-floor projection, position reading. ``work``: (5, N_STATES) scratch."""
+    us = valve_spool(u, state, p)
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    tmp = work[4]
+    rhs(state, us, tau_ext, p, k1)
+    for i in range(N_STATES):
+        tmp[i] = state[i] + 0.5 * h * k1[i]
+    rhs(tmp, us, tau_ext, p, k2)
+    for i in range(N_STATES):
+        tmp[i] = state[i] + 0.5 * h * k2[i]
+    rhs(tmp, us, tau_ext, p, k3)
+    for i in range(N_STATES):
+        tmp[i] = state[i] + h * k3[i]
+    rhs(tmp, us, tau_ext, p, k4)
+    for i in range(N_STATES):
+        state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    _project(state, p)
+    update_reading(state, p)
+
+
+@njit(cache=True)
 def rk4_period(state, u, tau_ext, p, dt, nsub):
     """Advance ``state`` in place over one control period dt with nsub RK4 substeps; the valve
-    command and the external torque are held (zero-order hold) over the period."""
+    command and the external torque are held (zero-order hold) over the period. No delay
+    line: transport_delay needs :func:`step_batch_delayed` or :func:`simulate_batch`."""
     h = dt / nsub
-    k1 = np.empty(N_STATES)
-    k2 = np.empty(N_STATES)
-    k3 = np.empty(N_STATES)
-    k4 = np.empty(N_STATES)
-    tmp = np.empty(N_STATES)
+    work = np.empty((5, N_STATES))
     for _ in range(nsub):
-        rhs(state, u, tau_ext, p, k1)
-        for i in range(N_STATES):
-            tmp[i] = state[i] + 0.5 * h * k1[i]
-        rhs(tmp, u, tau_ext, p, k2)
-        for i in range(N_STATES):
-            tmp[i] = state[i] + 0.5 * h * k2[i]
-        rhs(tmp, u, tau_ext, p, k3)
-        for i in range(N_STATES):
-            tmp[i] = state[i] + h * k3[i]
-        rhs(tmp, u, tau_ext, p, k4)
-        for i in range(N_STATES):
-            state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        _project(state, p)
+        _substep(state, u, tau_ext, p, h, work)
 
 
 @njit(cache=True)
 def step_batch(states, u, tau_ext, params, dt, nsub):
-    """One control period for a batch: states (B, 4) in place, u (B,), tau_ext (B,),
-    params (B, N_PARAMS)."""
+    """One control period for a batch: states (B, N_STATES) in place, u (B,), tau_ext (B,),
+    params (B, N_PARAMS). No delay line (see :func:`step_batch_delayed`)."""
     for b in range(states.shape[0]):
         rk4_period(states[b], u[b], tau_ext[b], params[b], dt, nsub)
 
 
 @njit(cache=True)
-def simulate_batch(x0, u, tau_ext, params, dt, nsub):
-    """Simulate B trajectories over N periods: x0 (B, 4), u (B, N), tau_ext (B, N),
-    params (B, N_PARAMS) -> states (B, N + 1, 4), states[:, k] at the start of period k."""
+def _delay_split(delay, h):
+    """A dead time in substeps of length h: (whole substeps n0, fraction phi)."""
+    d = delay / h
+    n0 = int(math.floor(d))
+    return n0, d - n0
+
+
+@njit(cache=True)
+def _ring(ubuf, b, s, g):
+    """Command of substep s from the ring of the last substeps (g = newest index); before
+    the first substep the valve was neutral (0)."""
+    cap = ubuf.shape[1]
+    if s < 0:
+        return 0.0
+    if s <= g - cap:
+        s = g - cap + 1
+    return ubuf[b, s % cap]
+
+
+@njit(cache=True)
+def step_batch_delayed(states, u, tau_ext, params, dt, nsub, ubuf, tick):
+    """:func:`step_batch` with the transport_delay dead time: ``ubuf`` (B, CAP) is the ring
+    of the commands of the last CAP substeps, ``tick`` the number of substeps done so far
+    (the model object keeps both); returns the new tick. The delayed command of each substep
+    is the average of the piecewise-constant command history over the substep shifted by
+    the delay (past substeps are taken to have the current length dt/nsub)."""
+    h = dt / nsub
+    work = np.empty((5, N_STATES))
+    for b in range(states.shape[0]):
+        p = params[b]
+        delay = p[E_DELAY]
+        n0, phi = _delay_split(delay, h) if delay > 0.0 else (0, 0.0)
+        if n0 > ubuf.shape[1] - 2:
+            n0, phi = ubuf.shape[1] - 2, 0.0
+        for i in range(nsub):
+            g = tick + i
+            ubuf[b, g % ubuf.shape[1]] = u[b]
+            if delay > 0.0:
+                uc = _ring(ubuf, b, g - n0, g)
+                if phi > 0.0:
+                    uc = (1.0 - phi) * uc + phi * _ring(ubuf, b, g - n0 - 1, g)
+            else:
+                uc = u[b]
+            _substep(states[b], uc, tau_ext[b], p, h, work)
+    return tick + nsub
+
+
+@njit(cache=True)
+def _clip1(v):
+    if v > 1.0:
+        return 1.0
+    if v < -1.0:
+        return -1.0
+    return v
+
+
+@njit(cache=True)
+def _history(u, u_before, b, s, nsub):
+    """Clipped command of substep s: u[b, s // nsub] from the start, u_before before it
+    (the last column is the period just before; older ones hold its first column)."""
+    if s >= 0:
+        return _clip1(u[b, s // nsub])
+    j = -((-s + nsub - 1) // nsub)             # period index < 0
+    hcols = u_before.shape[1]
+    if hcols == 0:
+        return _clip1(u[b, 0]) if u.shape[1] > 0 else 0.0
+    i = hcols + j
+    return _clip1(u_before[b, i if i >= 0 else 0])
+
+
+@njit(cache=True)
+def initial_state(x0, p, u0, out):
+    """Full state from x0: a full N_STATES state is copied; a 4-entry x0 is a MEASUREMENT
+    [position reading, q', pA, pB] of a machine with parameters p: q = reading -
+    sensor_bias, the reading kept, the spool at u0, the structure in quasi-static balance
+    with the measured pressures (tau_k = J(q) F), no deflection rate."""
+    if x0.shape[0] >= N_STATES:
+        for i in range(N_STATES):
+            out[i] = x0[i]
+        return
+    q = x0[0] - p[E_BIAS]
+    out[Q] = q
+    out[QD] = x0[1]
+    out[PA] = x0[2]
+    out[PB] = x0[3]
+    out[SPOOL] = u0
+    out[READING] = x0[0]
+    _, jac, _ = geometry(q, p)
+    out[TAU_K] = jac * (x0[2] * p[AA] - x0[3] * p[AB])
+    out[DEFL_RATE] = 0.0
+
+
+@njit(cache=True)
+def simulate_batch_history(x0, u_before, u, tau_ext, params, dt, nsub):
+    """:func:`simulate_batch` with the commands before the start given: ``u_before`` (B, H),
+    the H periods before period 0 (last column = the period just before; older periods hold
+    its first column). Only the transport_delay dead time looks at them."""
     nb = x0.shape[0]
     n = u.shape[1]
+    h = dt / nsub
     out = np.empty((nb, n + 1, N_STATES))
+    work = np.empty((5, N_STATES))
+    s = np.empty(N_STATES)
     for b in range(nb):
-        s = x0[b].copy()
+        p = params[b]
+        delay = p[E_DELAY]
+        n0, phi = _delay_split(delay, h) if delay > 0.0 else (0, 0.0)
+        if delay > 0.0:
+            u0 = _history(u, u_before, b, -n0, nsub)
+        else:
+            u0 = _clip1(u[b, 0]) if n > 0 else 0.0
+        initial_state(x0[b], p, u0, s)
         out[b, 0] = s
         for k in range(n):
-            uk = u[b, k]
-            if uk > 1.0:
-                uk = 1.0
-            elif uk < -1.0:
-                uk = -1.0
-            rk4_period(s, uk, tau_ext[b, k], params[b], dt, nsub)
+            if delay > 0.0:
+                for i in range(nsub):
+                    g = k * nsub + i
+                    uc = _history(u, u_before, b, g - n0, nsub)
+                    if phi > 0.0:
+                        uc = (1.0 - phi) * uc + phi * _history(u, u_before, b, g - n0 - 1,
+                                                                  nsub)
+                    _substep(s, uc, tau_ext[b, k], p, h, work)
+            else:
+                uk = _clip1(u[b, k])
+                for i in range(nsub):
+                    _substep(s, uk, tau_ext[b, k], p, h, work)
             out[b, k + 1] = s
     return out
+
+
+@njit(cache=True)
+def simulate_batch(x0, u, tau_ext, params, dt, nsub):
+    """Simulate B trajectories over N periods: x0 (B, N_STATES) full states, or (B, 4)
+    measurements [position reading, q', pA, pB] (see :func:`initial_state`), u (B, N),
+    tau_ext (B, N), params (B, N_PARAMS) -> states (B, N + 1, N_STATES), states[:, k] at
+    the start of period k. Before the start the first command is held (transport_delay)."""
+    return simulate_batch_history(x0, u[:, :1].copy(), u, tau_ext, params, dt, nsub)
+
+
+@njit(cache=True)
+def states_from_measurements(meas, p, out):
+    """:func:`initial_state` for every row of measurements (N, 4) -> out (N, N_STATES)."""
+    for i in range(meas.shape[0]):
+        initial_state(meas[i], p, 0.0, out[i])

@@ -4,6 +4,10 @@
 rigid-body constants th1..th4 of eqs. (A2)-(A3) are computed from link masses and lengths and
 the configuration (outer-boom angle q3, telescope opening, payload), so the paper's perturbed
 test is a configuration preset rather than a second parameter set.
+
+The ``effects:`` section switches terms of the effects library on (:mod:`hydro_plants.effects`):
+``{effect name: {parameter: value}}``; every effect parameter is an entry of the flat vector
+(field ``'<effect>.<parameter>'``), at its neutral value when the effect is not named.
 """
 from __future__ import annotations
 
@@ -15,7 +19,11 @@ from typing import Any
 
 import numpy as np
 
+from hydro_plants.effects import (active_effects, effect_fields, effects_for, neutral_values,
+                                  parameter_by_field, read_effects)
 from hydro_plants.paramfile import ParameterError, Reader, load_yaml, packaged_params
+
+MACHINE = 'forestry_crane'
 
 # Order of the flat parameter vector used by the numba kernels (see model.py).
 VECTOR_FIELDS = (
@@ -28,7 +36,10 @@ VECTOR_FIELDS = (
     'coulomb', 'coulomb_asymmetry', 'viscous', 'viscous_asymmetry', 'smoothing_speed',
     'laminar_pressure', 'relief_pressure', 'relief_conductance', 'vapour_floor',
     'end_stop_stiffness', 'end_stop_damping',
-)
+    # levers of a tip point mass (derived from links + telescope; used by payload_mass)
+    'payload_lever_inner', 'payload_lever_outer',
+) + effect_fields(MACHINE)
+EFFECT_FIELDS = effect_fields(MACHINE)
 INDEX = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 
 
@@ -119,6 +130,8 @@ class CraneParams:
     # Identified rigid-body constants (kg m^2, kg m, kg m, kg m^2) that replace the ones
     # computed from links + configuration (a calibrated parameter file sets them).
     rigid_body: dict[str, float] | None = None
+    # Effects switched on: {effect name: {parameter: value}} (hydro_plants.effects).
+    effects: dict[str, dict[str, float]] = field(default_factory=dict)
 
     # --- derived ----------------------------------------------------------------------
     @property
@@ -144,13 +157,60 @@ class CraneParams:
         return dataclasses.replace(self, configuration=cfg)
 
     def replace(self, **changes: Any) -> 'CraneParams':
-        return dataclasses.replace(self, **changes)
+        """A copy with attributes changed; effect parameters may be given by their vector
+        field, ``replace(**{'valve_deadzone.width': 0.05})``."""
+        eff = {k: changes.pop(k) for k in [k for k in changes if '.' in k]}
+        out = dataclasses.replace(self, **changes)
+        if eff:
+            lib = effects_for(MACHINE)
+            merged = {n: dict(v) for n, v in out.effects.items()}
+            for fld, value in eff.items():
+                try:
+                    e, par = parameter_by_field(MACHINE, fld)
+                except KeyError:
+                    raise ParameterError(f'{fld!r} is not an effect parameter; effect fields: '
+                                         f'{", ".join(EFFECT_FIELDS)}') from None
+                vals = merged.setdefault(e.name, {p.name: p.neutral
+                                                  for p in lib[e.name].parameters})
+                vals[par.name] = float(value)
+            out = dataclasses.replace(out, effects=merged)
+        return out
+
+    def with_effects(self, effects: dict[str, dict[str, float]]) -> 'CraneParams':
+        """A copy with these effects switched on (``{name: {parameter: value}}``, the
+        parameter-file form; validated like the file), in addition to the present ones."""
+        merged = {n: dict(v) for n, v in self.effects.items()}
+        new, errors = read_effects(effects, MACHINE)
+        if errors:
+            raise ParameterError('effects: ' + '; '.join(errors))
+        for n, vals in new.items():
+            if n in merged:      # keep the parameters not named here
+                merged[n].update({k: vals[k] for k in (effects[n] or {})})
+            else:
+                merged[n] = vals
+        return dataclasses.replace(self, effects=merged)
+
+    def effect_values(self) -> dict[str, float]:
+        """field -> value of every effect parameter (neutral unless switched on)."""
+        values = neutral_values(MACHINE)
+        for name, vals in self.effects.items():
+            for k, v in vals.items():
+                values[f'{name}.{k}'] = float(v)
+        return values
+
+    @property
+    def active_effects(self) -> dict[str, dict[str, float]]:
+        """The effects that are on (size parameter not neutral)."""
+        return active_effects(self.effects, MACHINE)
 
     def vector(self) -> np.ndarray:
         """Flat float64 vector in :data:`VECTOR_FIELDS` order (kernel input)."""
         th1, th2, th3, th4 = self.theta
         values = dict(th1=th1, th2=th2, th3=th3, th4=th4, q3=self.configuration.q3,
-                      l_min=self.l_min)
+                      l_min=self.l_min, payload_lever_inner=self.links.l2,
+                      payload_lever_outer=self.links.l3 + self.configuration.telescope
+                      * self.links.telescope_max)
+        values.update(self.effect_values())
         return np.array([values[n] if n in values else getattr(self, n)
                          for n in VECTOR_FIELDS], dtype=np.float64)
 
@@ -216,6 +276,9 @@ class CraneParams:
             else:
                 kw['rigid_body'] = {k: r.get(f'rigid_body.{k}', positive=True)
                                     for k in ('th1', 'th2', 'th3', 'th4')}
+        effects, errors = read_effects(data.get('effects'), MACHINE)
+        r.errors.extend(errors)
+        kw['effects'] = effects
         rng = (data.get('sensors') or {}).get('pressure_range', list(p.pressure_range))
         try:
             kw['pressure_range'] = (float(rng[0]), float(rng[1]))
@@ -263,6 +326,7 @@ class CraneParams:
             'initial': {'position': self.initial_position},
             'simulation': {'substeps': self.substeps},
             **({'rigid_body': dict(self.rigid_body)} if self.rigid_body else {}),
+            **({'effects': self.active_effects} if self.active_effects else {}),
         })
 
 
