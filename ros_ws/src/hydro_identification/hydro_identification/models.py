@@ -69,13 +69,15 @@ class CraneIdentModel:
     def simulator(self, params, cond: dict, period: float, window_s: float | None):
         from hydro_plants.forestry_crane import kernels as K
         from hydro_plants.forestry_crane.params import INDEX
-        offsets = {'position': (0, INDEX['sensor_bias.offset'])} \
-            if 'sensor_bias.offset' in INDEX else None
+        # windows start from measurements [reading, q', pA, pB]: the kernel turns them into
+        # full states with each candidate's own parameters (sensor bias, backlash, ...), and
+        # the simulated position is the sensor's reading, as measured
+        from hydro_plants.effects import measured_position
         return WindowSimulator(
             K.simulate_batch, params.vector(), INDEX, cond['states'], cond['u'], period,
             params.substeps,
-            {'position': lambda s: s[..., 0], 'chamber_a_pressure': lambda s: s[..., 2],
-             'chamber_b_pressure': lambda s: s[..., 3]}, window_s, sensor_offsets=offsets)
+            {'position': measured_position, 'chamber_a_pressure': lambda s: s[..., 2],
+             'chamber_b_pressure': lambda s: s[..., 3]}, window_s)
 
     # base parameters whose error no effect of the library represents (re-calibration)
     recalibration = {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))',
