@@ -197,11 +197,12 @@ _CRANE: tuple[Effect, ...] = (
         'r = width/2, so the spool lags the command by up to r against the direction of the '
         'last command change. Play operator: Krasnosel\'skii & Pokrovskii (1989); valve '
         'hysteresis: Jelali & Kroll (2003); Tao & Kokotovic (1996).',
-        'direction-dependent lag of the flow after every reversal of the command: the '
-        'measured motion responds only after the command has moved back by the width, the '
-        'residual (position, chamber A pressure) appears right after command reversals and '
-        'has the sign of the previous command direction; no effect for monotone commands; '
-        'the lag in time is width/|du/dt| (larger for slow commands).'),
+        'direction-dependent lag of the flow: while the command rises the spool trails it by '
+        'width/2 (and leads it by width/2 while it falls), and after every reversal of the '
+        'command the spool stands still until the command has moved back by the full width; '
+        'the residual (position, chamber A pressure) has the sign of the last command '
+        'change, is largest right after reversals, and lasts width/|du/dt| (longer for slow '
+        'commands); steps larger than the width only see a constant offset of width/2.'),
     Effect(
         'valve_saturation', 'boom valve (spool travel limit)',
         (_p('valve_saturation', 'limit', '1 (normalised command)', 1.0, (0.3, 1.0), 0.8,
@@ -299,7 +300,7 @@ _CRANE: tuple[Effect, ...] = (
         '(inertia a M, friction, encoder) and a torsion spring k = 1/c with damping '
         'd = 2 zeta sqrt(k J_eff) carries the boom mass ((1 - a) M, gravity, external load): '
         'a M q\'\' = J F - Ff - tau_s, (1 - a) M psi\'\' = tau_s - G(psi) + tau_ext, '
-        'tau_s = k (psi - q) + d (psi\' - q\'). Rigid limit c -> 0 is the nominal (A1). '
+        'tau_s = k (q - psi) + d (q\' - psi\'). Rigid limit c -> 0 is the nominal (A1). '
         'Elastic load dynamics of hydraulic drives: Jelali & Kroll (2003).',
         'an extra, lightly damped oscillation mode (tens of Hz for typical stiffness) in the '
         'chamber pressures and the joint position after command steps and load changes, and '

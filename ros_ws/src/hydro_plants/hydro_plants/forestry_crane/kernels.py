@@ -17,10 +17,22 @@ Safeguards documented in MODELS.md A3: chamber pressures never go below the vapo
 (projection after each substep); a port relief valve on chamber A; stiff spring-damper end
 stops at both stroke ends.
 
+Effects library (:mod:`hydro_plants.effects`): additive terms whose parameters are entries of
+the same flat vector (``E_*`` indices); at their neutral values every expression reduces to
+the nominal one exactly (``x + 0.0``, ``K (1.0 + 0.0)``, skipped branches), so the nominal
+model is reproduced bit for bit. Friction effects enter :func:`friction`, the payload
+:func:`rigid_body`, leakages :func:`leakage`, the valve chain (dead time -> hysteresis play ->
+travel limit -> overlap) :func:`valve_spool` and the delay lines, the elastic boom a two-mass
+branch of :func:`rhs`, backlash and bias of the position sensor :func:`update_reading`.
+
 The functions are plain Python compiled by numba (``NUMBA_DISABLE_JIT=1`` runs them as pure
-Python). State vector ``[q, q', pA, pB]``; parameter vector in ``params.VECTOR_FIELDS`` order.
-Every function is the single implementation used by the plant node, the in-process batch
-simulations of identification and the model-based terms of the controllers.
+Python). State vector ``[q, q', pA, pB, spool, reading, tau_k, delta']`` (N_STATES = 8: the
+physical state, the valve spool after its hysteresis play, the position reading after
+backlash and bias, the elastic torque and deflection rate of the structure); a 4-entry
+initial state is a measurement (:func:`initial_state`). Parameter vector in
+``params.VECTOR_FIELDS`` order. Every function is the single implementation used by the plant
+node, the in-process batch simulations of identification and the model-based terms of the
+controllers.
 """
 from __future__ import annotations
 
@@ -48,8 +60,8 @@ N_PARAMS = 54
 Q, QD, PA, PB = 0, 1, 2, 3
 SPOOL = 4        # valve spool after the hysteresis play (normalised command)
 READING = 5      # position reading before quantisation: backlash play + sensor bias (rad)
-TAU_K = 6        # elastic torque of the structure k (psi - q) (N m, structural_compliance)
-DEFL_RATE = 7    # deflection rate psi' - q' (rad/s, structural_compliance)
+TAU_K = 6        # elastic torque k (q - psi) the structure carries (N m, structural_compliance)
+DEFL_RATE = 7    # deflection rate q' - psi' (rad/s, structural_compliance)
 N_STATES = 8
 N_PHYSICAL = 4   # a state with 4 columns is a measurement [q_reading, q', pA, pB]
 
@@ -204,11 +216,14 @@ def end_stop_force(x, xd, p):
     return 0.0
 
 
-@njit(cache=True)
+# rhs and the RK4 stage loops are inlined into the one compiled _substep (numba IR inlining):
+# about 25 % faster batch simulation than calls, for a few seconds more first compilation.
+@njit(cache=True, inline='always')
 def rhs(state, u, tau_ext, p, out):
     """Time derivative of ``state`` (N_STATES) into ``out``; ``u`` is the effective spool
     opening. Rigid boom (A1) unless structural_compliance is on: then the two-mass elastic
-    model (cylinder/joint side q with share a of the inertia, boom mass at psi = q + c tau_k).
+    model (cylinder/joint side q with share a of the inertia, boom mass at psi = q - c tau_k,
+    transmitted torque tau_s = tau_k + d (q' - psi')).
     The discrete states SPOOL and READING have zero derivative (updated per substep)."""
     q = state[0]
     qd = state[1]
@@ -225,11 +240,11 @@ def rhs(state, u, tau_ext, p, out):
         k_s = 1.0 / c
         ddot = state[DEFL_RATE]
         tau_s = state[TAU_K] + 2.0 * p[E_DAMPING] * math.sqrt(k_s * ja * jl / m) * ddot
-        gt, _ = gravity(q + c * state[TAU_K], p)
+        gt, _ = gravity(q - c * state[TAU_K], p)
         qdd = (jac * force - friction(qd, p) - tau_s) / ja
         psidd = (tau_s - gt + tau_ext) / jl
         out[TAU_K] = k_s * ddot
-        out[DEFL_RATE] = psidd - qdd
+        out[DEFL_RATE] = qdd - psidd
     else:
         gt, _ = gravity(q, p)
         qdd = (jac * force - gt - friction(qd, p) + tau_ext) / inertia(p)
@@ -258,28 +273,63 @@ def _project(state, p):
         state[3] = p[PVAP]
 
 
-@njit(cache=True)
-def _substep(state, u, tau_ext, p, h, work):
-    """One RK4 substep of length h with the (delayed) command u held: valve chain, RK4,
-    vapour-floor projection, position reading. ``work``: (5, N_STATES) scratch."""
-    us = valve_spool(u, state, p)
+@njit(cache=True, inline='always')
+def _rk4_rigid(state, us, tau_ext, p, h, work):
+    """Classical RK4 over the first 4 states (the others have zero derivative)."""
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    tmp = work[4]
+    for i in range(4, N_STATES):
+        tmp[i] = state[i]
+    rhs(state, us, tau_ext, p, k1)
+    for i in range(4):
+        tmp[i] = state[i] + 0.5 * h * k1[i]
+    rhs(tmp, us, tau_ext, p, k2)
+    for i in range(4):
+        tmp[i] = state[i] + 0.5 * h * k2[i]
+    rhs(tmp, us, tau_ext, p, k3)
+    for i in range(4):
+        tmp[i] = state[i] + h * k3[i]
+    rhs(tmp, us, tau_ext, p, k4)
+    for i in range(4):
+        state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, inline='always')
+def _rk4_elastic(state, us, tau_ext, p, h, work):
+    """Classical RK4 over all 8 states (SPOOL and READING have zero derivative)."""
     k1 = work[0]
     k2 = work[1]
     k3 = work[2]
     k4 = work[3]
     tmp = work[4]
     rhs(state, us, tau_ext, p, k1)
-    for i in range(N_STATES):
+    for i in range(8):
         tmp[i] = state[i] + 0.5 * h * k1[i]
     rhs(tmp, us, tau_ext, p, k2)
-    for i in range(N_STATES):
+    for i in range(8):
         tmp[i] = state[i] + 0.5 * h * k2[i]
     rhs(tmp, us, tau_ext, p, k3)
-    for i in range(N_STATES):
+    for i in range(8):
         tmp[i] = state[i] + h * k3[i]
     rhs(tmp, us, tau_ext, p, k4)
-    for i in range(N_STATES):
+    for i in range(8):
         state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True)
+def _substep(state, u, tau_ext, p, h, work):
+    """One RK4 substep of length h with the (delayed) command u held: valve chain, RK4,
+    vapour-floor projection, position reading. ``work``: (5, N_STATES) scratch. Integrated
+    are the physical four states, and the structure's two when it is elastic (SPOOL and
+    READING have zero derivative); the loop bound is a literal in each branch (faster)."""
+    us = valve_spool(u, state, p)
+    if p[E_COMPLIANCE] > RIGID_COMPLIANCE:
+        _rk4_elastic(state, us, tau_ext, p, h, work)
+    else:
+        _rk4_rigid(state, us, tau_ext, p, h, work)
     _project(state, p)
     update_reading(state, p)
 

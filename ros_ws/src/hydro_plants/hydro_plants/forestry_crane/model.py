@@ -93,9 +93,9 @@ class ForestryCrane:
             _, jac, _ = k.geometry(q[b], p)
             gt, _ = k.gravity(q[b], p)
             c = p[k.E_COMPLIANCE]
-            if c > k.RIGID_COMPLIANCE:     # boom mass at psi = q + c tau_k, tau_k = G(psi)
+            if c > k.RIGID_COMPLIANCE:     # boom mass at psi = q - c tau_k, tau_k = G(psi)
                 for _ in range(50):
-                    gt = k.gravity(q[b] + c * gt, p)[0]
+                    gt = k.gravity(q[b] - c * gt, p)[0]
             pb = p[k.PT]
             pa = (gt / jac + pb * p[k.AB]) / p[k.AA]
             out[b, :4] = (q[b], 0.0, pa, pb)

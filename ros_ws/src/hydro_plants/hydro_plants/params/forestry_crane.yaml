@@ -80,3 +80,26 @@ initial:
 
 simulation:
   substeps: 10       # RK4 substeps per control period (0.1 ms at 1 kHz)
+
+# effects:
+#   Terms of the effects library (hydro_plants/effects.py) switched on in addition to the
+#   nominal model above, each an extra amount on top of it; an effect not named (or at its
+#   neutral value) is off and the model is exactly the nominal one. Names, parameter keys and
+#   plausible ranges are validated when the file is loaded. The plant node and the in-process
+#   models run with any set switched on, e.g. ("measured" data with hidden effects):
+#
+#   coulomb_friction:      {torque: 500.0}          # N m, extra Coulomb friction
+#   viscous_friction:      {coefficient: 2500.0}    # N m s/rad, extra viscous friction
+#   stribeck_friction:     {peak: 400.0, speed: 0.02}   # N m above Coulomb at rest; rad/s
+#   friction_asymmetry:    {torque: 250.0}          # N m, more friction lifting, less lowering
+#   valve_deadzone:        {width: 0.06}            # no flow for |u| < width (spool overlap)
+#   valve_hysteresis:      {width: 0.04}            # full loop width (spool play +-0.02)
+#   valve_saturation:      {limit: 0.8}             # largest spool opening (1 = none)
+#   valve_asymmetry:       {ratio: -0.15}           # K- scaled by 1 + ratio (slower lowering)
+#   internal_leakage:      {coefficient: 1.5e-12}   # m^3/(s Pa), extra A -> B
+#   external_leakage:      {coefficient: 5.0e-13}   # m^3/(s Pa), extra A -> outside
+#   transport_delay:       {delay: 0.02}            # s, dead time on the valve command
+#   sensor_bias:           {offset: 0.01}           # rad, zero offset of the angle reading
+#   backlash:              {gap: 0.006}             # rad, play joint -> angle sensor
+#   structural_compliance: {compliance: 2.0e-7, damping_ratio: 0.05, inertia_share: 0.3}
+#   payload_mass:          {mass: 150.0}            # kg, extra point mass at the tip
