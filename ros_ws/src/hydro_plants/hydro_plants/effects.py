@@ -232,19 +232,23 @@ _CRANE: tuple[Effect, ...] = (
         'B, added to (A11)-(A12). Merritt (1967) (leakage coefficients of actuators); '
         'Jelali & Kroll (2003).',
         'with the valve closed the loaded boom creeps down faster (sink rate ~ Cil pA/AA), '
-        'and chamber B pressure rises slightly (the leak flows into B and on to tank through '
-        'RB); during motion a downward speed offset proportional to the load pressure; '
-        'position residual grows linearly in time, not direction-dependent.'),
+        'the position residual growing linearly in time; during motion a downward speed '
+        'offset proportional to the load pressure, not direction-dependent. Chamber B rises '
+        'only by RB times the net leak flow into it (tens of Pa: B is vented to tank through '
+        'RB), so on this boom internal and external leakage look almost alike; the leak '
+        'depends on pA - pB rather than on pA.'),
     Effect(
         'external_leakage', 'boom cylinder chamber A (rod seal, hose fittings: A to outside)',
         (_p('external_leakage', 'coefficient', 'm^3/(s Pa)', 0.0, (0.0, 2.0e-11), 5.0e-13,
             'extra laminar leakage conductance Cel from chamber A to the outside'),),
         'Laminar external leakage: Q = Cel pA out of chamber A (to drain/atmosphere), added '
         'to (A11). Merritt (1967); Jelali & Kroll (2003).',
-        'with the valve closed the loaded boom creeps down faster (sink rate ~ Cel pA/AA) '
-        'while chamber B pressure DROPS slightly (B is refilled from tank as the rod '
-        'retracts), the opposite pB sign to internal leakage; speed offset proportional to '
-        'pA during motion; position residual grows linearly in time.'),
+        'with the valve closed the loaded boom creeps down faster (sink rate ~ Cel pA/AA), '
+        'the position residual growing linearly in time; a speed offset proportional to pA '
+        'during motion. Chamber B dips slightly below the model (it is refilled from tank as '
+        'the rod retracts; tens of Pa), the opposite sign to internal leakage, but both are '
+        'far below pressure-transducer noise: on this boom the two leakages differ mainly by '
+        'the pressure they depend on (pA vs pA - pB, and pB stays small).'),
     Effect(
         'transport_delay', 'boom valve command (bus, pilot line and spool dead time)',
         (_p('transport_delay', 'delay', 's', 0.0, (0.0, MAX_DELAY), 0.02,
