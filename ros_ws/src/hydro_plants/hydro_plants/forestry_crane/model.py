@@ -183,9 +183,13 @@ class ForestryCrane:
         else:
             x0 = np.asarray(x0, dtype=np.float64)
             x = np.array(np.broadcast_to(x0, (self.batch, x0.shape[-1])))
-            if x.shape[1] != k.N_STATES:
+            if x.shape[1] not in (k.N_PHYSICAL, k.N_STATES):
+                raise ValueError(f'x0 must have {k.N_STATES} (state) or {k.N_PHYSICAL} '
+                                 f'(measurement) entries, not {x.shape[1]}')
+            if x.shape[1] != k.N_STATES and load is not None:
                 x = np.stack([state_from_measurement(*x[b:b + 1, :4].T, self.vector[b])[0]
                               for b in range(self.batch)])
+                x[:, k.SPOOL] = np.clip(u2[:, 0], -1.0, 1.0) if n else 0.0
         ub = np.zeros((self.batch, 1)) if u_before is None else np.ascontiguousarray(
             np.broadcast_to(np.atleast_1d(np.asarray(u_before, dtype=np.float64)),
                             (self.batch, np.atleast_1d(u_before).shape[-1])))
