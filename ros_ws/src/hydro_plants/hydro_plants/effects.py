@@ -238,7 +238,8 @@ _CRANE: tuple[Effect, ...] = (
         'RB), so on this boom internal and external leakage look almost alike; the leak '
         'depends on pA - pB rather than on pA.'),
     Effect(
-        'external_leakage', 'boom cylinder chamber A (rod seal, hose fittings: A to outside)',
+        'external_leakage',
+        'boom cylinder chamber A (A-side hose, fittings, port seals: A to outside)',
         (_p('external_leakage', 'coefficient', 'm^3/(s Pa)', 0.0, (0.0, 2.0e-11), 5.0e-13,
             'extra laminar leakage conductance Cel from chamber A to the outside'),),
         'Laminar external leakage: Q = Cel pA out of chamber A (to drain/atmosphere), added '
