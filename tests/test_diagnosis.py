@@ -70,7 +70,7 @@ def measured(effects: dict | None = None, seed: int = 0, changes: dict | None = 
 def diagnose(uni, max_effects: int = 1, params=None):
     params = params or nominal()
     cond = MODEL.condition(uni, params)
-    sim = MODEL.simulator(params, cond, uni.period, 2.0)
+    sim = MODEL.simulator(params, cond, uni.period, 2.5, burn_in_s=0.5)
     meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
                          'chamber_b_pressure': cond['pb']})
     dg = Diagnoser(sim, meas, cond['u'], cond['qd'])

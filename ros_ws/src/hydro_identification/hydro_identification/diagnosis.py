@@ -76,7 +76,7 @@ class Diagnoser:
     """
 
     def __init__(self, simulator, measured: dict[str, np.ndarray], u: np.ndarray,
-                 velocity: np.ndarray, min_delta_bic: float = 10.0, min_gain: float = 0.02,
+                 velocity: np.ndarray, min_delta_bic: float = 10.0, min_gain: float = 0.002,
                  progress: Callable[[str], None] = lambda m: None):
         self.sim = simulator
         self.meas = measured

@@ -280,7 +280,7 @@ def cmd_diagnose(args) -> int:
     mode = recorded_mode(args.recording, model)
     delay = 1 if mode == 'realtime' else 0   # the plant applies a realtime command one tick later
     cond['u'] = shift_input(cond['u'], delay)
-    sim = model.simulator(params, cond, uni.period, args.window)
+    sim = model.simulator(params, cond, uni.period, args.window, burn_in_s=args.burn_in)
     meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
                          'chamber_b_pressure': cond['pb']})
     if args.signals:
@@ -315,7 +315,7 @@ def cmd_diagnose(args) -> int:
     base = sim.simulate([], np.zeros((1, 0)))
     names = list(res['fixed'])
     after = sim.simulate(names, np.array([[res['fixed'][n] for n in names]])) if names else base
-    t = uni.t[sim.used]
+    t = np.asarray(uni.t)[sim.used]
     b1 = {k: base[k][0] for k in meas}
     a1 = {k: after[k][0] for k in meas}
     plots = [rep.plot_signals(out, 'measured_vs_simulated.png', t, meas,
@@ -389,6 +389,9 @@ def build_parser() -> argparse.ArgumentParser:
                                         'show the gap shrink')
     common(g)
     g.add_argument('--max-effects', type=int, default=3, help='effects to add at most')
+    g.add_argument('--burn-in', type=float, default=0.5,
+                   help='seconds at the start of each window simulated but not compared '
+                        '(the transient of the measured start state; default 0.5)')
     g.add_argument('--min-delta-bic', type=float, default=10.0,
                    help='evidence an effect needs (BIC decrease, default 10)')
     g.add_argument('--signals', default='',

@@ -66,7 +66,8 @@ class CraneIdentModel:
         return {'q': q, 'qd': qd, 'qdd': qdd, 'pa': v['chamber_a_pressure'], 'pa_dot': pa_dot,
                 'pb': v['chamber_b_pressure'], 'pb_dot': pb_dot, 'u': u, 'states': states}
 
-    def simulator(self, params, cond: dict, period: float, window_s: float | None):
+    def simulator(self, params, cond: dict, period: float, window_s: float | None,
+                  burn_in_s: float = 0.0):
         from hydro_plants.forestry_crane import kernels as K
         from hydro_plants.forestry_crane.params import INDEX
         # windows start from measurements [reading, q', pA, pB]: the kernel turns them into
@@ -77,7 +78,7 @@ class CraneIdentModel:
             K.simulate_batch, params.vector(), INDEX, cond['states'], cond['u'], period,
             params.substeps,
             {'position': measured_position, 'chamber_a_pressure': lambda s: s[..., 2],
-             'chamber_b_pressure': lambda s: s[..., 3]}, window_s)
+             'chamber_b_pressure': lambda s: s[..., 3]}, window_s, burn_in_s=burn_in_s)
 
     # base parameters whose error no effect of the library represents (re-calibration)
     recalibration = {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))',

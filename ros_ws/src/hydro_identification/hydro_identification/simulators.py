@@ -40,7 +40,8 @@ class WindowSimulator:
                  states: np.ndarray, u: np.ndarray, period: float, substeps: int,
                  outputs: OutputFns, window_s: float | None = 2.0,
                  derived: Callable[[np.ndarray, list[str]], None] | None = None,
-                 sensor_offsets: dict[str, tuple[int, int]] | None = None):
+                 sensor_offsets: dict[str, tuple[int, int]] | None = None,
+                 burn_in_s: float = 0.0):
         self.kernel = kernel
         self.base = np.asarray(base_vector, dtype=np.float64)
         self.index = index
@@ -58,7 +59,11 @@ class WindowSimulator:
         w = min(w, n)
         self.window = w
         self.starts = np.arange(0, n - w + 1, w)
-        self.used = (self.starts[:, None] + np.arange(w)[None, :]).ravel()
+        # the first ``burn_in_s`` of each window are simulated but not compared: a window
+        # starts from measured (noisy, smoothed) states, whose small inconsistency excites
+        # the lightly damped hydraulic mode for a few tenths of a second
+        self.burn = min(w - 1, max(0, int(round(burn_in_s / period))))
+        self.used = (self.starts[:, None] + np.arange(self.burn, w)[None, :]).ravel()
 
     def vectors(self, names: list[str], values: np.ndarray) -> np.ndarray:
         values = np.atleast_2d(values)
@@ -78,11 +83,12 @@ class WindowSimulator:
         pv = np.repeat(vec, nw, axis=0)
         for si, pi in self.sensor_offsets.values():
             x0[:, si] -= pv[:, pi]
-        uu = np.tile(self.u[self.used].reshape(nw, w), (b, 1))
+        full = (self.starts[:, None] + np.arange(w)[None, :])
+        uu = np.tile(self.u[full], (b, 1))
         tau = np.zeros_like(uu)
         st = self.kernel(np.ascontiguousarray(x0), np.ascontiguousarray(uu), tau,
-                         np.ascontiguousarray(pv), self.period, self.substeps)[:, :w]
-        st = st.reshape(b, nw * w, st.shape[-1])
+                         np.ascontiguousarray(pv), self.period, self.substeps)[:, self.burn:w]
+        st = st.reshape(b, nw * (w - self.burn), st.shape[-1])
         out = {k: f(st) for k, f in self.outputs.items()}
         for k, (_, pi) in self.sensor_offsets.items():
             out[k] = out[k] + vec[:, pi][:, None]
