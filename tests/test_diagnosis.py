@@ -143,3 +143,43 @@ def test_two_hidden_effects_both_named_larger_first():
     names = [c.name for c in res['effects']]
     assert names[:2] == ['valve_deadzone', 'coulomb_friction'], names
     assert worst_gap(res['gap_after']) < 0.5 * worst_gap(res['gap_before'])
+
+
+def test_cli_on_a_recording_with_a_topic_map(tmp_path):
+    """End to end: the plant node with a hidden dead-zone, recorded over ROS 2; the recording
+    read through an explicit topic map; the report has the documented shape."""
+    from hydro_plants.paramfile import load_yaml, packaged_params
+    from hydro_scenarios.crane import run_crane
+    data = load_yaml(packaged_params('forestry_crane'))
+    data['effects'] = {'valve_deadzone': {'width': 0.06}}
+    true = tmp_path / 'true.yaml'
+    true.write_text(yaml.safe_dump(data))
+    args = SimpleNamespace(duration=12.0, mode='lockstep', rate=1000.0, seed=1, preset='',
+                           plant_params=str(true), load='', trajectory='', watchdog_periods=10,
+                           domain_id=None)
+    run_crane(args, tmp_path / 'run', [{'family': 'excitation', 'id': 'excitation'}],
+              quiet=True)
+    tmap = tmp_path / 'map.yaml'
+    tmap.write_text(yaml.safe_dump({'signals': {
+        'position': {'topic': '/crane/joint_states', 'field': 'position[0]'},
+        'chamber_a_pressure': {'topic': '/crane/pressure/chamber_a', 'field': 'fluid_pressure'},
+        'chamber_b_pressure': {'topic': '/crane/pressure/chamber_b', 'field': 'fluid_pressure'},
+        'command': {'topic': '/crane/command', 'field': 'position[0]'}}}))
+    out = tmp_path / 'diag'
+    proc = subprocess.run([sys.executable, '-m', 'hydro_identification.identify_cli', 'diagnose',
+                           '--recording', str(tmp_path / 'run' / 'bag'), '--map', str(tmap),
+                           '--model', 'forestry_crane', '--out', str(out), '--max-effects', '1'],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads((out / 'report.json').read_text())
+    assert set(rep) >= {'model', 'gap_before', 'gap_after', 'missing_effects', 'augmented_params'}
+    first = rep['missing_effects'][0]
+    assert first['name'] == 'valve_deadzone'
+    assert first['location'] == LIB['valve_deadzone'].location
+    assert first['parameters']['width'] == pytest.approx(0.06, rel=0.3)
+    assert rep['gap_after']['position'] < 0.5 * rep['gap_before']['position']
+    assert (out / 'augmented_params.yaml').exists()
+    assert load_crane_params(out / 'augmented_params.yaml').effects['valve_deadzone']['width'] \
+        == pytest.approx(first['parameters']['width'])
+    for png in ('measured_vs_simulated.png', 'residuals.png'):
+        assert (out / png).exists()
