@@ -145,8 +145,9 @@ class ControllerNode(Node):
         """Announce from which stamp this controller commands. A takeover is announced
         ``takeover_lead`` ahead, so the controller in charge learns it before it happens; the
         claim waits until every controller on the graph has matched the claim topic."""
-        if self.pub_active.get_subscription_count() < self.count_publishers(self.mi.command):
-            return
+        if self.others_claimed and \
+                self.pub_active.get_subscription_count() < self.count_publishers(self.mi.command):
+            return   # a takeover: wait until the controller in charge can hear the claim
         start = max(self.activate_at, t + (self.lead if self.others_claimed else 0.0))
         self.claim_stamp = stamp + int(round((start - t) * NS))
         self.pub_active.publish(convert.status_msg(
