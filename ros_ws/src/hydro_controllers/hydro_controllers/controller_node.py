@@ -52,7 +52,7 @@ class ControllerNode(Node):
         self.controller_id = P('controller_id', '').value or self.family
         self.activate_at = float(P('activate_at', -1.0).value)
         self.warmup = int(P('warmup_periods', 0).value)
-        self.lead = float(P('takeover_lead', 0.3).value)
+        self.lead = float(P('takeover_lead', 1.0).value)
         self.min_cmd_subs = int(P('min_command_subscribers', 1).value)
         if self.mode not in qos.MODES:
             raise ValueError(f'mode must be one of {qos.MODES}, not {self.mode!r}')
@@ -145,9 +145,10 @@ class ControllerNode(Node):
         """Announce from which stamp this controller commands. A takeover is announced
         ``takeover_lead`` ahead, so the controller in charge learns it before it happens; the
         claim waits until every controller on the graph has matched the claim topic."""
-        if self.others_claimed and \
-                self.pub_active.get_subscription_count() < self.count_publishers(self.mi.command):
-            return   # a takeover: wait until the controller in charge can hear the claim
+        if self.others_claimed and self.pub_active.get_subscription_count() < \
+                max(self.count_subscribers(self.mi.active_controller), 3):
+            return   # a takeover: wait until every listener (the controller in charge, the
+            # recorder, this node) is matched, so the one in charge can hear the claim
         start = max(self.activate_at, t + (self.lead if self.others_claimed else 0.0))
         self.claim_stamp = stamp + int(round((start - t) * NS))
         self.pub_active.publish(convert.status_msg(
