@@ -74,7 +74,7 @@ class ControllerNode(Node):
         self.latest_ref = None
         self.claim_stamp: int | None = None    # I command stamps >= claim_stamp ...
         self.until_stamp: int | None = None    # ... and < until_stamp (set by a takeover)
-        self.others_claimed = False
+        self.other_claims: list[int] = []     # stamps from which other controllers command
         self.computed = 0
         self.published = 0
         self.failures = 0
@@ -134,7 +134,7 @@ class ControllerNode(Node):
         if name == self.controller_id or message != 'active':
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-        self.others_claimed = True
+        self.other_claims.append(stamp)
         if self.claim_stamp is not None and stamp >= self.claim_stamp and \
                 (self.until_stamp is None or stamp < self.until_stamp):
             self.until_stamp = stamp
@@ -145,12 +145,16 @@ class ControllerNode(Node):
         """Announce from which stamp this controller commands. A takeover is announced
         ``takeover_lead`` ahead, so the controller in charge learns it before it happens; the
         claim waits until every controller on the graph has matched the claim topic."""
-        if self.others_claimed and self.pub_active.get_subscription_count() < \
+        in_charge = any(c <= stamp for c in self.other_claims)   # someone commands now
+        if in_charge and self.pub_active.get_subscription_count() < \
                 max(self.count_subscribers(self.mi.active_controller), 3):
             return   # a takeover: wait until every listener (the controller in charge, the
             # recorder, this node) is matched, so the one in charge can hear the claim
-        start = max(self.activate_at, t + (self.lead if self.others_claimed else 0.0))
+        start = max(self.activate_at, t + (self.lead if in_charge else 0.0))
         self.claim_stamp = stamp + int(round((start - t) * NS))
+        later = [c for c in self.other_claims if c > self.claim_stamp]
+        if later:      # a takeover already announced for later: stop there
+            self.until_stamp = min(later)
         self.pub_active.publish(convert.status_msg(
             self.claim_stamp, self.controller_id, 'active',
             {'family': self.family, 'since_s': f'{start:.6f}'}))
