@@ -111,7 +111,9 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     initial = [c for c in controllers if not c.get('start_delay_s')]
     later = [c for c in controllers if c.get('start_delay_s')]
     lockstep = args.mode == 'lockstep'
-    n_ctrl = len(initial)
+    # controllers that join within the start-up phase are waited for too: otherwise one of
+    # them could be counted in place of an initial controller that is not attached yet
+    n_ctrl = len(initial) + len([c for c in later if c['start_delay_s'] < 2.0])
     try:
         if record:
             nodes.start('recorder', 'hydro_identification.recorder_node',
