@@ -150,6 +150,8 @@ def test_bad_commands_are_rejected_or_clamped_never_integrated(tmp_path):
     assert sent['total'] >= 1000
     assert sup['rejected_nonfinite'] == sent['nonfinite'] > 0
     assert sup['clamped'] == sent['out_of_range'] > 0
+    assert s['malformed_commands'] == sent['malformed'] > 0
+    assert sup['missed_periods'] >= sent['malformed']
     assert all(math.isfinite(v) for v in s['final_state'].values())
     assert any(e['event'] == 'rejected_nonfinite' for e in sup['events'])
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """A misbehaving controller for tests: answers every plant stamp, but with NaN at periods
-k % 7 == 3, +inf at k % 11 == 5 and an out-of-range 5.0 at k % 13 == 6 (else 0.0). Prints
+k % 7 == 3, +inf at k % 11 == 5 and an out-of-range 5.0 at k % 13 == 6 (else 0.0), and
+instead of a command, bytes that are no JointState at k % 17 == 8 (checked first). Prints
 how many of each it sent when interrupted (one JSON line)."""
 import json
 import math
@@ -31,12 +32,16 @@ def main() -> int:
     node = Node('bad_controller')
     q = qos.data_qos('lockstep')
     pub = node.create_publisher(JointState, MI.command, q)
-    sent = {'nonfinite': 0, 'out_of_range': 0, 'total': 0}
+    sent = {'nonfinite': 0, 'out_of_range': 0, 'malformed': 0, 'total': 0}
 
     def on_js(msg):
         k = round((msg.header.stamp.sec * 1e9 + msg.header.stamp.nanosec) / 1e6)
-        v = value_for(k)
         sent['total'] += 1
+        if k % 17 == 8:
+            sent['malformed'] += 1
+            pub.publish(b'\x00\x01\x00\x00\x05\x00\x00')   # truncated CDR
+            return
+        v = value_for(k)
         if not math.isfinite(v):
             sent['nonfinite'] += 1
         elif abs(v) > 1:

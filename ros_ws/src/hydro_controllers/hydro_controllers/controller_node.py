@@ -30,7 +30,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import FluidPressure, JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from hydro_msgs_py import convert, qos
+from hydro_msgs_py import cdr, convert, qos
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement
 from hydro_msgs_py.interfaces import default_control_rate, machine_interface
@@ -80,8 +80,8 @@ class ControllerNode(Node):
         self.failures = 0
         self.t0_ns: int | None = None
         self.attached = False
-        self._cmd = JointState(name=list(mi.commands))
-        self._cmd.header.frame_id = self.controller_id
+        self._enc_cmd = cdr.JointStateEncoder(self.controller_id, mi.commands)
+        self.malformed = 0
         self.spinner = LeanSpinner(self)
 
     # --- connection -------------------------------------------------------------------
@@ -90,11 +90,15 @@ class ControllerNode(Node):
             return
         self.attached = True
         mi = self.mi
-        self.create_subscription(JointState, mi.joint_states, self._on_joint_state, self.dq)
+        # hot path: raw CDR in, CDR bytes out (hydro_msgs_py.cdr; standard messages on the wire)
+        self.create_subscription(JointState, mi.joint_states, self._on_joint_state, self.dq,
+                                 raw=True)
         for name in self.pressures:
             self.create_subscription(FluidPressure, mi.pressure(name),
-                                     lambda msg, n=name: self._on_pressure(n, msg), self.dq)
-        self.create_subscription(JointTrajectory, mi.reference, self._on_reference, self.dq)
+                                     lambda buf, n=name: self._on_pressure(n, buf), self.dq,
+                                     raw=True)
+        self.create_subscription(JointTrajectory, mi.reference, self._on_reference, self.dq,
+                                 raw=True)
         self.get_logger().info(f'{self.controller_id} ({self.family}) attached to '
                                f'{mi.namespace}')
 
@@ -105,23 +109,33 @@ class ControllerNode(Node):
             e = self.meas[stamp] = {'p': {}}
         return e
 
-    def _on_joint_state(self, msg: JointState) -> None:
-        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-        e = self._entry(stamp)
-        e['js'] = msg
-        self._try(stamp)
+    def _bad(self, what: str, exc: Exception) -> None:
+        self.malformed += 1
+        if self.malformed <= 5:
+            self.get_logger().warning(f'ignoring a bad {what} message: {exc}')
 
-    def _on_pressure(self, name: str, msg: FluidPressure) -> None:
-        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-        self._entry(stamp)['p'][name] = msg.fluid_pressure
-        self._try(stamp)
-
-    def _on_reference(self, msg: JointTrajectory) -> None:
+    def _on_joint_state(self, buf: bytes) -> None:
         try:
-            ref = convert.from_reference_msg(msg)
-        except ValueError as exc:
-            self.get_logger().warning(f'ignoring bad reference: {exc}')
-            return
+            msg = cdr.decode_joint_state(buf)
+        except cdr.CdrError as exc:
+            return self._bad('joint state', exc)
+        e = self._entry(msg.stamp_ns)
+        e['js'] = msg
+        self._try(msg.stamp_ns)
+
+    def _on_pressure(self, name: str, buf: bytes) -> None:
+        try:
+            msg = cdr.decode_fluid_pressure(buf)
+        except cdr.CdrError as exc:
+            return self._bad('pressure', exc)
+        self._entry(msg.stamp_ns)['p'][name] = msg.fluid_pressure
+        self._try(msg.stamp_ns)
+
+    def _on_reference(self, buf: bytes) -> None:
+        try:
+            ref = convert.from_reference_data(cdr.decode_joint_trajectory(buf))
+        except ValueError as exc:     # CdrError included
+            return self._bad('reference', exc)
         self.latest_ref = ref
         if self.mode == 'lockstep':
             self.refs[ref.stamp_ns] = ref
@@ -179,8 +193,8 @@ class ControllerNode(Node):
         for old in [s for s in self.refs if s < stamp]:
             del self.refs[old]
         js = e['js']
-        m = Measurement(stamp_ns=stamp, position=list(js.position), velocity=list(js.velocity),
-                        effort=list(js.effort), pressures=e['p'])
+        m = Measurement(stamp_ns=stamp, position=js.position, velocity=js.velocity,
+                        effort=js.effort, pressures=e['p'])
         if self.t0_ns is None:
             self.t0_ns = stamp if self.mode == 'realtime' else 0
         t = (stamp - self.t0_ns) / NS
@@ -199,9 +213,7 @@ class ControllerNode(Node):
             self._claim(stamp, t)
         if self.claim_stamp is not None and stamp >= self.claim_stamp and \
                 (self.until_stamp is None or stamp < self.until_stamp):
-            self._cmd.header.stamp = js.header.stamp
-            self._cmd.position = [float(v) for v in values]
-            self.pub_cmd.publish(self._cmd)
+            self.pub_cmd.publish(self._enc_cmd.encode(stamp, [float(v) for v in values]))
             self.published += 1
 
 

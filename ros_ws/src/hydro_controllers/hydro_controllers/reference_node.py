@@ -26,7 +26,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from hydro_msgs_py import convert, qos
+from hydro_msgs_py import cdr, qos
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.interfaces import default_control_rate, machine_interface
 from hydro_controllers.trajectories import default_trajectory, make_trajectory
@@ -61,11 +61,13 @@ class ReferenceNode(Node):
         self.mi = mi = machine_interface(self.machine)
         self.h_ns = int(round(NS / rate))
         self.pub = self.create_publisher(JointTrajectory, mi.reference, qos.data_qos(self.mode))
-        self.out = convert.ReferenceMessage(mi.joints, self.h_ns)
+        # hot path: CDR bytes out, raw CDR in (hydro_msgs_py.cdr; standard messages)
+        self.out = cdr.JointTrajectoryEncoder(mi.joints, [0, self.h_ns])
         self.first = True
         self.s0: int | None = None
         self.count = 0
         self.attached = False
+        self.malformed = 0
         self.spinner = LeanSpinner(self)
 
     def _attach_when_matched(self) -> None:
@@ -73,10 +75,11 @@ class ReferenceNode(Node):
             return
         self.attached = True
         if self.mode == 'lockstep':
-            self.create_subscription(Clock, self.mi.clock, self._on_clock, qos.clock_qos())
+            self.create_subscription(Clock, self.mi.clock, self._on_clock, qos.clock_qos(),
+                                     raw=True)
         else:
             self.create_subscription(JointState, self.mi.joint_states, self._on_tick,
-                                     qos.data_qos('realtime'))
+                                     qos.data_qos('realtime'), raw=True)
         self.get_logger().info('reference attached')
 
     def sample(self, traj_ns: int) -> tuple[list[float], list[float], list[float]]:
@@ -84,19 +87,30 @@ class ReferenceNode(Node):
         return pos, vel, acc
 
     def publish(self, stamp_ns: int, traj_ns: int) -> None:
-        self.pub.publish(self.out.fill(stamp_ns, self.sample(traj_ns),
-                                       self.sample(traj_ns + self.h_ns)))
+        self.pub.publish(self.out.encode(stamp_ns, [self.sample(traj_ns),
+                                                   self.sample(traj_ns + self.h_ns)]))
         self.count += 1
 
-    def _on_clock(self, msg: Clock) -> None:
-        t = convert.from_time(msg.clock)
+    def _bad(self, exc: Exception) -> None:
+        self.malformed += 1
+        if self.malformed <= 5:
+            self.get_logger().warning(f'ignoring a malformed tick: {exc}')
+
+    def _on_clock(self, buf: bytes) -> None:
+        try:
+            t = cdr.decode_clock(buf)
+        except cdr.CdrError as exc:
+            return self._bad(exc)
         if self.first:
             self.first = False
             self.publish(t, t)
         self.publish(t + self.h_ns, t + self.h_ns)
 
-    def _on_tick(self, msg: JointState) -> None:
-        s = convert.from_time(msg.header.stamp)
+    def _on_tick(self, buf: bytes) -> None:
+        try:
+            s = cdr.decode_joint_state(buf).stamp_ns
+        except cdr.CdrError as exc:
+            return self._bad(exc)
         if self.s0 is None:
             self.s0 = s
         self.publish(s + self.h_ns, s - self.s0 + self.h_ns)

@@ -109,19 +109,36 @@ class ReferenceMessage:
         return self.msg
 
 
-def from_reference_msg(msg: JointTrajectory) -> Reference:
-    if not msg.points:
+def reference_from_points(stamp_ns: int, points) -> Reference:
+    """The :class:`Reference` of a two-point reference: ``points`` are (positions, velocities,
+    accelerations, time_from_start_ns) of the points at the stamp and one preview later."""
+    if not points:
         raise ValueError('reference message has no points')
-    p0 = msg.points[0]
-    jerk = [0.0] * len(p0.accelerations)
-    if len(msg.points) > 1:
-        p1 = msg.points[1]
-        h = (p1.time_from_start.sec * NS + p1.time_from_start.nanosec) / NS
-        if h > 0 and len(p1.accelerations) == len(p0.accelerations):
-            jerk = [(a1 - a0) / h for a0, a1 in zip(p0.accelerations, p1.accelerations)]
-    return Reference(stamp_ns=from_time(msg.header.stamp), position=list(p0.positions),
-                     velocity=list(p0.velocities), acceleration=list(p0.accelerations),
-                     jerk=jerk)
+    pos, vel, acc, _ = points[0]
+    if not (len(pos) == len(vel) == len(acc)):
+        raise ValueError('reference point has positions, velocities and accelerations of '
+                         'different lengths')
+    jerk = [0.0] * len(acc)
+    if len(points) > 1:
+        _, _, acc1, h_ns = points[1]
+        h = h_ns / NS
+        if h > 0 and len(acc1) == len(acc):
+            jerk = [(a1 - a0) / h for a0, a1 in zip(acc, acc1)]
+    return Reference(stamp_ns=stamp_ns, position=list(pos), velocity=list(vel),
+                     acceleration=list(acc), jerk=jerk)
+
+
+def from_reference_msg(msg: JointTrajectory) -> Reference:
+    return reference_from_points(from_time(msg.header.stamp), [
+        (p.positions, p.velocities, p.accelerations,
+         p.time_from_start.sec * NS + p.time_from_start.nanosec) for p in msg.points])
+
+
+def from_reference_data(data) -> Reference:
+    """From a decoded :class:`hydro_msgs_py.cdr.JointTrajectoryData` (the nodes' fast path)."""
+    return reference_from_points(data.stamp_ns, [
+        (p.positions, p.velocities, p.accelerations, p.time_from_start_ns)
+        for p in data.points])
 
 
 def status_msg(stamp_ns: int, name: str, message: str, values: dict, level: int = 0,

@@ -35,9 +35,8 @@ from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import FluidPressure, JointState
 
-from hydro_msgs_py import convert, qos
+from hydro_msgs_py import cdr, convert, qos
 from hydro_msgs_py.interfaces import default_control_rate
-from hydro_msgs_py.convert import to_time
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_plants.machines import make_adapter
 from hydro_plants.paramfile import ParameterError
@@ -91,35 +90,43 @@ class PlantNode(Node):
             if mi.torque_frames else None
         self.pub_status = self.create_publisher(DiagnosticArray, mi.plant_status,
                                                 qos.status_qos())
-        self.sub_cmd = self.create_subscription(JointState, mi.command, self._on_command, dq)
+        # hot path: commands taken as raw CDR and measurements published as CDR bytes
+        # (hydro_msgs_py.cdr; the same standard messages on the wire)
+        self.sub_cmd = self.create_subscription(JointState, mi.command, self._on_command, dq,
+                                                raw=True)
         self.counts: Counter = Counter()
         self.sources: dict[str, dict] = {}
         self.pending: dict[int, list[float]] = {}
         self.latest: tuple[int, list[float]] | None = None
         self.new_command = False
         self.late_commands = 0
+        self.malformed_commands = 0
         self.expect_ns = 0
         self.k = 0
         self.finished = False
         self.failure = ''
         self.wall_s = 0.0
         self.rt = {'deadline_misses': 0, 'max_lateness_s': 0.0, 'command_age_s': []}
-        # reusable messages (publish serialises at once, so mutating them is safe)
-        self._js = JointState(name=list(mi.joints))
-        self._pm = {n: FluidPressure() for n in mi.pressures}
-        for n, m in self._pm.items():
-            m.header.frame_id = n
-        self._tq = WrenchStamped()
-        if mi.torque_frames:
-            self._tq.header.frame_id = mi.torque_frames[0]
-        self._clock_msg = Clock()
+        self._enc_clock = cdr.ClockEncoder()
+        self._enc_js = cdr.JointStateEncoder('', mi.joints)
+        self._enc_p = [(self.pub_p[n], cdr.FluidPressureEncoder(n), n, mi.pressure(n))
+                       for n in mi.pressures]
+        self._enc_tq = cdr.WrenchStampedEncoder(mi.torque_frames[0]) if mi.torque_frames \
+            else None
         self.spinner = LeanSpinner(self)
 
     # --- inputs -----------------------------------------------------------------------
-    def _on_command(self, msg: JointState) -> None:
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        values = list(msg.position)
-        src = msg.header.frame_id or '?'
+    def _on_command(self, buf: bytes) -> None:
+        try:
+            msg = cdr.decode_joint_state(buf)
+        except cdr.CdrError as exc:
+            self.malformed_commands += 1
+            if self.malformed_commands <= 5:
+                self.get_logger().warning(f'ignoring a malformed command message: {exc}')
+            return
+        stamp = msg.stamp_ns
+        values = msg.position
+        src = msg.frame_id or '?'
         info = self.sources.get(src)
         if info is None:
             info = self.sources[src] = {'first_stamp_s': stamp / 1e9, 'count': 0}
@@ -138,29 +145,18 @@ class PlantNode(Node):
     # --- outputs ----------------------------------------------------------------------
     def publish_measurement(self, stamp_ns: int) -> None:
         m = self.adapter.measure(stamp_ns)
-        st = to_time(stamp_ns)
+        counts = self.counts
         if self.pub_clock is not None:
-            self._clock_msg.clock = st
-            self.pub_clock.publish(self._clock_msg)
-            self.counts[self.mi.clock] += 1
-        js = self._js
-        js.header.stamp = st
-        js.position = m.position
-        js.velocity = m.velocity
-        js.effort = m.effort
-        self.pub_js.publish(js)
-        self.counts[self.mi.joint_states] += 1
-        for n, pub in self.pub_p.items():
-            msg = self._pm[n]
-            msg.header.stamp = st
-            msg.fluid_pressure = m.pressures[n]
-            pub.publish(msg)
-            self.counts[self.mi.pressure(n)] += 1
+            self.pub_clock.publish(self._enc_clock.encode(stamp_ns))
+            counts[self.mi.clock] += 1
+        self.pub_js.publish(self._enc_js.encode(stamp_ns, m.position, m.velocity, m.effort))
+        counts[self.mi.joint_states] += 1
+        for pub, enc, name, topic in self._enc_p:
+            pub.publish(enc.encode(stamp_ns, m.pressures[name]))
+            counts[topic] += 1
         if self.pub_tq is not None:
-            self._tq.header.stamp = st
-            self._tq.wrench.torque.z = m.torque[0]
-            self.pub_tq.publish(self._tq)
-            self.counts[self.mi.joint_torque] += 1
+            self.pub_tq.publish(self._enc_tq.encode(stamp_ns, torque=(0.0, 0.0, m.torque[0])))
+            counts[self.mi.joint_torque] += 1
 
     def publish_status(self, stamp_ns: int, message: str = 'running') -> None:
         r = self.supervisor.report
@@ -304,6 +300,7 @@ class PlantNode(Node):
                            'watchdog_trips': r.watchdog_trips, 'events': r.events,
                            'watchdog_periods': self.watchdog_periods},
             'late_commands': self.late_commands,
+            'malformed_commands': self.malformed_commands,
             'controllers': self.sources,
             'realtime': rt if self.mode == 'realtime' else None,
             'final_state': self.adapter.true_state(),
