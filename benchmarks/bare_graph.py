@@ -7,6 +7,10 @@ one Float64MultiArray back) and ``plant`` / ``reference`` / ``controller`` (the 
 per-period exchange: /clock, joint state, three pressures, joint torque out; reference in
 answer to /clock; command in answer to joint state + pressures + reference). The plant and
 ping roles print one JSON line with their rate.
+
+``--codec cdr`` exchanges the messages as the hydro nodes do on their hot path: serialized
+bytes built by :mod:`hydro_msgs_py.cdr` and raw subscriptions decoded by it (the same
+standard messages on the wire); ``--codec rclpy`` uses rclpy message objects.
 """
 from __future__ import annotations
 
@@ -24,7 +28,7 @@ from sensor_msgs.msg import FluidPressure, JointState
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from hydro_msgs_py import convert, qos
+from hydro_msgs_py import cdr, convert, qos
 from hydro_msgs_py.domain import Reference
 from hydro_msgs_py.interfaces import machine_interface
 from hydro_msgs_py.spin import LeanSpinner
@@ -84,11 +88,17 @@ def role_ping(node, ex, args):
 
 def role_plant(node, ex, args):
     pend = set()
+    raw = args.codec == 'cdr'
     pub_c = node.create_publisher(Clock, MI.clock, Q)
     pub_js = node.create_publisher(JointState, MI.joint_states, Q)
     pub_p = [node.create_publisher(FluidPressure, MI.pressure(n), Q) for n in MI.pressures]
     pub_t = node.create_publisher(WrenchStamped, MI.joint_torque, Q)
-    node.create_subscription(JointState, MI.command, lambda m: pend.add(stamp_of(m)), Q)
+    if raw:
+        node.create_subscription(JointState, MI.command,
+                                 lambda b: pend.add(cdr.decode_joint_state(b).stamp_ns), Q,
+                                 raw=True)
+    else:
+        node.create_subscription(JointState, MI.command, lambda m: pend.add(stamp_of(m)), Q)
     ok = spin_until(ex, lambda: pub_js.get_subscription_count() >= args.state_subs
                     and pub_c.get_subscription_count() >= args.clock_subs
                     and all(p.get_subscription_count() >= args.topic_subs for p in pub_p), 60)
@@ -102,10 +112,23 @@ def role_plant(node, ex, args):
     pm = [FluidPressure() for _ in pub_p]
     tq = WrenchStamped()
     ck = Clock()
+    enc_c, enc_js = cdr.ClockEncoder(), cdr.JointStateEncoder('', MI.joints)
+    enc_p = [cdr.FluidPressureEncoder(n) for n in MI.pressures]
+    enc_t = cdr.WrenchStampedEncoder(MI.torque_frames[0])
     t0 = time.perf_counter()
     missed = 0
     for k in range(args.periods):
         t = k * 1_000_000
+        if raw:
+            pub_c.publish(enc_c.encode(t))
+            pub_js.publish(enc_js.encode(t, [0.001 * k], (), [0.0]))
+            for p, e in zip(pub_p, enc_p):
+                p.publish(e.encode(t, 1e6))
+            pub_t.publish(enc_t.encode(t))
+            if not spin_until(ex, lambda: t in pend, 0.5):
+                missed += 1
+            pend.discard(t)
+            continue
         st = convert.to_time(t)
         ck.clock = st
         pub_c.publish(ck)
@@ -129,6 +152,18 @@ def role_plant(node, ex, args):
 def role_reference(node, ex, args):
     pub = node.create_publisher(JointTrajectory, MI.reference, Q)
     spin_until(ex, lambda: pub.get_subscription_count() >= args.ref_subs, 60)
+    if args.codec == 'cdr':
+        enc = cdr.JointTrajectoryEncoder(MI.joints, [0, 1_000_000])
+        zero = ([0.0], [0.0], [0.0])
+
+        def on_clock_raw(buf):
+            t = cdr.decode_clock(buf)
+            for s in ((t, t + 1_000_000) if t == 0 else (t + 1_000_000,)):
+                pub.publish(enc.encode(s, [zero, zero]))
+        node.create_subscription(Clock, MI.clock, on_clock_raw, Q, raw=True)
+        while rclpy.ok():
+            ex.spin_once(0.1)
+        return
 
     def on_clock(msg):
         t = convert.from_time(msg.clock)
@@ -147,6 +182,27 @@ def role_controller(node, ex, args):
     have: dict[int, int] = {}
     need = 2 + len(MI.control_pressures)
     cmd = JointState(name=list(MI.commands))
+    if args.codec == 'cdr':
+        enc = cdr.JointStateEncoder('bare', MI.commands)
+
+        def mark_raw(stamp):
+            have[stamp] = have.get(stamp, 0) + 1
+            if have[stamp] == need:
+                del have[stamp]
+                pub.publish(enc.encode(stamp, [0.0]))
+        node.create_subscription(JointState, MI.joint_states,
+                                 lambda b: mark_raw(cdr.decode_joint_state(b).stamp_ns), Q,
+                                 raw=True)
+        for n in MI.control_pressures:
+            node.create_subscription(FluidPressure, MI.pressure(n),
+                                     lambda b: mark_raw(cdr.decode_fluid_pressure(b).stamp_ns),
+                                     Q, raw=True)
+        node.create_subscription(JointTrajectory, MI.reference,
+                                 lambda b: mark_raw(cdr.decode_joint_trajectory(b).stamp_ns),
+                                 Q, raw=True)
+        while rclpy.ok():
+            ex.spin_once(0.1)
+        return
 
     def mark(stamp, msg):
         have[stamp] = have.get(stamp, 0) + 1
@@ -175,6 +231,9 @@ def main() -> int:
     ap.add_argument('--spinner', choices=('lean', 'executor'), default='lean',
                     help="lean: hydro_msgs_py.spin.LeanSpinner, as the hydro nodes use; "
                          "executor: rclpy's SingleThreadedExecutor")
+    ap.add_argument('--codec', choices=('cdr', 'rclpy'), default='cdr',
+                    help='cdr: serialized bytes and raw subscriptions with hydro_msgs_py.cdr, '
+                         'as the hydro nodes; rclpy: rclpy message objects')
     args = ap.parse_args()
     rclpy.init()
     node = Node(f'bare_{args.role}')

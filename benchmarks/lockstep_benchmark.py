@@ -12,9 +12,11 @@ Prints, from one invocation on this machine:
     parameter set and a batch of 64, open loop from a command series, and closed loop with a
     controller object in the same process;
 
-and the ratios (c)/(b), (c)/(a) and (c)/1000 (real time at 1 kHz). (a) and (b) run twice:
-with the lean spinner the hydro nodes use (the ratios refer to these) and with rclpy's
-SingleThreadedExecutor, to show what the spinner buys. Speed figures come from
+and the ratios (c)/(b), (c)/(a) and (c)/1000 (real time at 1 kHz). (b) runs three times: as
+the hydro nodes exchange messages (serialized CDR bytes out, raw takes in, lean spinner: the
+ratios refer to this one), with rclpy message objects, and with rclpy message objects and
+rclpy's SingleThreadedExecutor, to show what the codec and the spinner buy; (a) runs with
+the lean spinner and with the executor. Speed figures come from
 this script only, never from timed test assertions.
 """
 from __future__ import annotations
@@ -45,7 +47,8 @@ def last_json(log: Path) -> dict:
 def bench_pingpong(tmp: Path, periods: int, spinner: str) -> dict:
     run = tmp / f'pingpong-{spinner}'
     nodes = NodeSet(run)
-    bare = [sys.executable, str(HERE / 'bare_graph.py'), '--spinner', spinner]
+    bare = [sys.executable, str(HERE / 'bare_graph.py'), '--spinner', spinner, '--codec',
+            'rclpy']
     try:
         nodes.start_cmd('pong', bare + ['pong'])
         nodes.start_cmd('ping', bare + ['ping', '--periods', str(periods)], ends_run=True)
@@ -55,10 +58,10 @@ def bench_pingpong(tmp: Path, periods: int, spinner: str) -> dict:
     return last_json(run / 'logs' / 'ping.log')
 
 
-def bench_bare_graph(tmp: Path, periods: int, spinner: str) -> dict:
-    run = tmp / f'bare-{spinner}'
+def bench_bare_graph(tmp: Path, periods: int, spinner: str, codec: str) -> dict:
+    run = tmp / f'bare-{spinner}-{codec}'
     nodes = NodeSet(run)
-    bare = [sys.executable, str(HERE / 'bare_graph.py'), '--spinner', spinner]
+    bare = [sys.executable, str(HERE / 'bare_graph.py'), '--spinner', spinner, '--codec', codec]
     try:
         nodes.start('recorder', 'hydro_identification.recorder_node',
                     {'output': str(run / 'bag'), 'machine': 'forestry_crane'}, namespace='/crane')
@@ -124,22 +127,25 @@ def main() -> int:
         a = bench_pingpong(tmp, args.periods, 'lean')
         a_ex = bench_pingpong(tmp, args.periods, 'executor')
         print('benchmark: (b) bare graph ...', file=sys.stderr, flush=True)
-        b = bench_bare_graph(tmp, args.periods, 'lean')
-        b_ex = bench_bare_graph(tmp, args.periods, 'executor')
+        b = bench_bare_graph(tmp, args.periods, 'lean', 'cdr')
+        b_msg = bench_bare_graph(tmp, args.periods, 'lean', 'rclpy')
+        b_ex = bench_bare_graph(tmp, args.periods, 'executor', 'rclpy')
         print('benchmark: (c) crane scenario ...', file=sys.stderr, flush=True)
         c = bench_scenario(tmp, args.periods / 1000)
         print('benchmark: (d) in-process ...', file=sys.stderr, flush=True)
         d_ = bench_in_process(20.0)
     res = {'a_pingpong': a, 'a_pingpong_executor': a_ex, 'b_bare_graph': b,
-           'b_bare_graph_executor': b_ex, 'c_crane_scenario': c, 'd_in_process': d_,
+           'b_bare_graph_rclpy_messages': b_msg, 'b_bare_graph_executor': b_ex, 'c_crane_scenario': c, 'd_in_process': d_,
            'ratios': {'c_over_b': c['periods_per_s'] / b['periods_per_s'],
                       'c_over_a': c['periods_per_s'] / a['round_trips_per_s'],
                       'c_x_realtime_at_1kHz': c['periods_per_s'] / 1000.0}}
     print(f"(a) ping-pong            {a['round_trips_per_s']:8.0f} round trips/s "
           f"(median {a['median_ms']:.2f} ms, p99 {a['p99_ms']:.2f} ms)")
     print(f"    same with rclpy's SingleThreadedExecutor {a_ex['round_trips_per_s']:8.0f} round trips/s")
-    print(f"(b) bare graph           {b['periods_per_s']:8.0f} periods/s")
-    print(f"    same with rclpy's SingleThreadedExecutor {b_ex['periods_per_s']:8.0f} periods/s")
+    print(f"(b) bare graph           {b['periods_per_s']:8.0f} periods/s "
+          "(CDR bytes and raw takes, lean spinner: as the hydro nodes)")
+    print(f"    same with rclpy message objects          {b_msg['periods_per_s']:8.0f} periods/s")
+    print(f"    rclpy messages and SingleThreadedExecutor {b_ex['periods_per_s']:8.0f} periods/s")
     print(f"(c) crane scenario       {c['periods_per_s']:8.0f} periods/s "
           f"(missed periods {c['missed']})")
     r = res['ratios']

@@ -183,3 +183,34 @@ def test_cli_on_a_recording_with_a_topic_map(tmp_path):
         == pytest.approx(first['parameters']['width'])
     for png in ('measured_vs_simulated.png', 'residuals.png'):
         assert (out / png).exists()
+
+
+def test_cli_on_a_realtime_recording(tmp_path):
+    """A realtime-mode run (wall-clock plant, latest command held; 500 Hz, which four Python
+    processes on a shared 2-core machine keep far better than 1 kHz) of a crane with a hidden
+    dead-zone, read through the default topics: the workflow knows the mode from the plant's
+    status topic (command acts one tick later) and names the dead-zone first."""
+    from hydro_plants.paramfile import load_yaml, packaged_params
+    from hydro_scenarios.crane import run_crane
+    data = load_yaml(packaged_params('forestry_crane'))
+    data['effects'] = {'valve_deadzone': {'width': 0.06}}
+    true = tmp_path / 'true.yaml'
+    true.write_text(yaml.safe_dump(data))
+    args = SimpleNamespace(duration=12.0, mode='realtime', rate=500.0, seed=2, preset='',
+                           plant_params=str(true), load='', trajectory='', watchdog_periods=10,
+                           domain_id=None)
+    run_crane(args, tmp_path / 'run', [{'family': 'excitation', 'id': 'excitation'}],
+              quiet=True)
+    out = tmp_path / 'diag'
+    proc = subprocess.run([sys.executable, '-m', 'hydro_identification.identify_cli', 'diagnose',
+                           '--recording', str(tmp_path / 'run' / 'bag'),
+                           '--model', 'forestry_crane', '--out', str(out), '--max-effects', '1'],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads((out / 'report.json').read_text())
+    assert rep['mode'] == 'realtime' and rep['input_delay_periods'] == 1
+    first = rep['missing_effects'][0]
+    assert first['name'] == 'valve_deadzone'
+    # realtime command timing jitters by a period: the width is looser than in lockstep
+    assert first['parameters']['width'] == pytest.approx(0.06, rel=0.35)
+    assert rep['gap_after']['position'] < 0.5 * rep['gap_before']['position']
