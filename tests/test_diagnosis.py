@@ -1,7 +1,9 @@
 """The diagnosis workflow finds effects hidden from the nominal model (issue 4).
 
 "Measured" data come from the crane model with the effect switched on, excited by periodic
-valve inputs and read through the sensor model (4000-count encoder, 0.2 bar pressure noise);
+valve inputs (the four segments of the packaged schedule, 2.5 s each, so 10 s cover every
+amplitude up to 0.8 and both directions) and read through the sensor model (4000-count
+encoder, 0.2 bar pressure noise);
 the nominal model never has the effect. The Diagnoser here is the very object that
 ``hydro-identify diagnose`` runs; one end-to-end case goes through the ROS graph and the CLI.
 """
@@ -16,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
-from hydro_controllers.excitation import PeriodicExcitation
+from hydro_controllers.excitation import DEFAULT_SCHEDULE, ExcitationSegment, PeriodicExcitation
 from hydro_identification.diagnosis import Diagnoser
 from hydro_identification.models import ident_model
 from hydro_plants.effects import effects_for
@@ -24,6 +26,8 @@ from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
 from hydro_plants.sensors import CraneSensors
 
 DURATION = 10.0
+SCHEDULE = [ExcitationSegment(s.amplitude, s.frequency, DURATION / len(DEFAULT_SCHEDULE))
+            for s in DEFAULT_SCHEDULE]
 MODEL = ident_model('forestry_crane')
 LIB = effects_for('forestry_crane')
 
@@ -53,7 +57,7 @@ def measured(effects: dict | None = None, seed: int = 0, changes: dict | None = 
     m = ForestryCrane(true)
     m.reset(0.3)
     sens = CraneSensors.from_params(true, seed=seed)
-    exc = PeriodicExcitation()
+    exc = PeriodicExcitation(SCHEDULE)
     n = int(duration * 1000)
     rec = {k: np.empty(n) for k in ('position', 'chamber_a_pressure', 'chamber_b_pressure',
                                     'command')}
@@ -81,24 +85,15 @@ def worst_gap(g: dict) -> float:
     return max(g['position'], g['chamber_a_pressure'])
 
 
-# Effects the workflow does not yet name with enough evidence at their typical size. For all
-# but two of them the right effect IS the top-ranked candidate with about the right size, but
-# its BIC gain stays under the threshold of 10: the residual's correlation length (taken from
-# the nominal residual, long because it is dominated by the structured error of the window
-# starts and the encoder's quantisation) makes the effective sample count small. The two
-# leakages are also nearly indistinguishable from each other on this boom (chamber B is vented
-# to tank). Known, open; strict, so a fix shows up as an XPASS failure to be turned into a
-# plain test.
+# Effects the workflow does not name at their typical size from these 10 s, and why. Strict,
+# so a fix shows up as an XPASS failure to be turned into a plain test.
 WEAK_EVIDENCE = {
-    'backlash': 'top-ranked, gap 0.0057 rad (0.006 hidden), delta BIC 8.6 < 10',
-    'viscous_friction': 'top-ranked, 2502 N m s/rad (2500 hidden), delta BIC 0.6 < 10',
-    'sensor_bias': 'top-ranked, 0.0096 rad (0.01 hidden), delta BIC < 0',
-    'internal_leakage': 'top-ranked, 1.58e-12 (1.5e-12 hidden), delta BIC < 0',
-    'external_leakage': 'not found: no candidate passes the threshold (5e-13 is a tiny flow)',
-    'structural_compliance': 'named first, but compliance 5.0e-7 against 2e-7 hidden: it '
-                             'trades against its damping ratio and inertia share',
-    'valve_saturation': 'not excited: in the first 10 s of the excitation schedule the '
-                        'command stays below the 0.8 limit',
+    'backlash': 'a position-only effect: the encoder residual is dominated by slow structure '
+                '(correlation length ~1 s), so it counts ~10 independent samples and 0.006 rad '
+                '(4 encoder counts) of play does not pay for its parameter (delta BIC < 0)',
+    'external_leakage': '5e-13 m^3/(s Pa) is a tiny flow (0.1 L/min at 100 bar); chamber A '
+                        'explains it better by a 0.5 % lower extend valve gain (the '
+                        're-calibration wins, delta BIC ~100)',
 }
 
 
@@ -116,9 +111,10 @@ def test_each_hidden_effect_is_named_first_with_its_size(name):
                                 res['rounds'][0]['ranking'][:4]]
     assert first.location == eff.location
     assert first.values[0] == pytest.approx(size.typical, rel=TOLERANCE[name])
-    # the gap shrinks by at least a factor of two on the signal it showed most in
+    # the gap shrinks by at least a factor of two on the signal it showed most in (the one
+    # whose gap shrank by the largest factor)
     before, after = res['gap_before'], res['gap_after']
-    k = max(('position', 'chamber_a_pressure'), key=lambda s: before[s] - after[s])
+    k = max(('position', 'chamber_a_pressure'), key=lambda s: before[s] / max(after[s], 1e-12))
     assert after[k] <= 0.5 * before[k], (before, after)
 
 

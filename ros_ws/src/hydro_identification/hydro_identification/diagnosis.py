@@ -7,17 +7,21 @@ The workflow of issue 4, on a recording and a nominal model:
 2. for every candidate effect of the machine's effects library (:mod:`hydro_plants.effects`)
    and for corrections of the base parameters that no effect represents, fit its parameters
    by output error on the recorded inputs (a batched grid over the bounds, then local least
-   squares), and score it with the Bayesian information criterion
-   ``BIC = N_eff ln(SSR / N_eff) + k ln N_eff``, with ``N_eff`` the number of independent
-   residual samples (record length / residual correlation length), so that an extra
-   parameter must pay for itself; the residual signature (direction dependence, amplitude
-   dependence, lag against the command) is reported beside each candidate;
+   squares), and score it with the Bayesian information criterion summed over the signals,
+   ``BIC = sum_i N_i ln(SSR_i / N_i) + k ln(sum_i N_i)`` (Schwarz 1978; one Gaussian error
+   variance per signal, profiled out), with ``N_i`` the number of independent residual
+   samples of signal i: its record length over its residual correlation length (the longer of
+   the current model's and the candidate's, so structured residuals are not over-counted).
+   An encoder residual dominated by slow structure counts a few dozen samples, a pressure
+   residual that is transducer noise thousands; an extra parameter must pay for itself. The
+   residual signature (direction dependence, amplitude dependence, lag against the command)
+   is reported beside each candidate;
 3. name the best-supported effect, where it acts and its size in physical units;
 4. add it to the model and re-calibrate it with the output-error tool (jointly with the base
    parameters), re-simulate;
 5. repeat while the best candidate lowers BIC by more than ``min_delta_bic`` (10: "very
-   strong" evidence in Kass & Raftery's scale) and the gap by more than ``min_gain``; when
-   nothing passes, "no significant missing effect".
+   strong" evidence in Kass & Raftery's scale) and the gap (NRMSE) of at least one signal by
+   more than ``min_gain`` (0.005); when nothing passes, "no significant missing effect".
 
 A base-parameter correction that wins is applied as re-calibration, never reported as a
 missing effect, so a model whose parameters are merely off is re-calibrated, not augmented.
@@ -44,7 +48,8 @@ class Candidate:
     param_names: list[str]
     values: list[float] = field(default_factory=list)
     ssr: float = math.inf
-    bic: float = math.inf
+    ssr_signals: list[float] = field(default_factory=list)
+    corr_lengths: list[int] = field(default_factory=list)
     delta_bic: float = 0.0
     gap: dict = field(default_factory=dict)
 
@@ -76,7 +81,7 @@ class Diagnoser:
     """
 
     def __init__(self, simulator, measured: dict[str, np.ndarray], u: np.ndarray,
-                 velocity: np.ndarray, min_delta_bic: float = 10.0, min_gain: float = 0.002,
+                 velocity: np.ndarray, min_delta_bic: float = 10.0, min_gain: float = 0.005,
                  progress: Callable[[str], None] = lambda m: None):
         self.sim = simulator
         self.meas = measured
@@ -89,11 +94,8 @@ class Diagnoser:
         self.fixed_names: list[str] = []
         self.fixed_values: list[float] = []
         self.fixed_bounds: list[tuple[float, float]] = []
-        base = self._simulate([], np.zeros((1, 0)))
-        res = self._residual_matrix(base)[0]
-        n = len(self.u)
-        lengths = [correlation_length(res[i * n:(i + 1) * n]) for i in range(len(measured))]
-        self.n_eff = max(10.0, len(res) / max(1, int(np.median(lengths))))
+        base = self._residual_matrix(self._simulate([], np.zeros((1, 0))))[0]
+        self.n_eff = dict(zip(measured, self.effective_samples(self.corr_lengths(base))))
 
     # --- simulation with the effects found so far ------------------------------------
     def _simulate(self, names: list[str], values: np.ndarray) -> dict[str, np.ndarray]:
@@ -112,10 +114,27 @@ class Diagnoser:
         r = self._residual_matrix(self._simulate(names, values))
         return np.sum(r * r, axis=1)
 
-    def bic(self, ssr: float, k: int) -> float:
-        m = len(self.meas) * len(self.u)
-        # SSR over all samples, rescaled to the independent ones
-        return self.n_eff * math.log(max(ssr, 1e-300) / m) + k * math.log(self.n_eff)
+    def _split(self, r: np.ndarray) -> list[np.ndarray]:
+        n = len(self.u)
+        return [r[i * n:(i + 1) * n] for i in range(len(self.meas))]
+
+    def corr_lengths(self, r: np.ndarray) -> list[int]:
+        return [correlation_length(part) for part in self._split(r)]
+
+    def ssr_signals(self, r: np.ndarray) -> list[float]:
+        return [float(part @ part) for part in self._split(r)]
+
+    def effective_samples(self, lengths) -> list[float]:
+        n = len(self.u)
+        return [max(10.0, n / max(1, int(L))) for L in lengths]
+
+    def delta_bic(self, base_ssr: list[float], base_cl: list[int], ssr: list[float],
+                  cl: list[int], k: int) -> float:
+        """BIC(current model) - BIC(current model + candidate with ``k`` parameters)."""
+        ne = self.effective_samples([max(a, b) for a, b in zip(base_cl, cl)])
+        fit = sum(n_i * math.log(max(s0, 1e-300) / max(s1, 1e-300))
+                  for n_i, s0, s1 in zip(ne, base_ssr, ssr))
+        return fit - k * math.log(sum(ne))
 
     def gaps(self, names=(), values=()) -> dict[str, float]:
         out = self._simulate(list(names), np.atleast_2d(np.asarray(values, dtype=float))
@@ -162,7 +181,9 @@ class Diagnoser:
             x, s = best, float(costs.min())
         c.values = [float(v) for v in x]
         c.ssr = s
-        c.bic = self.bic(s, len(c.fields))
+        r = fun((x - lo) / span)
+        c.ssr_signals = self.ssr_signals(r)
+        c.corr_lengths = self.corr_lengths(r)
         return c
 
     def refine_fixed(self) -> float:
@@ -213,22 +234,26 @@ class Diagnoser:
     def run(self, candidates: list[Candidate], max_effects: int = 3) -> dict:
         found, recal, rounds = [], [], []
         gap_before = self.gaps()
-        current_ssr = float(self.ssr([], np.zeros((1, 0)))[0])
-        k_fixed = 0
         remaining = list(candidates)
         while remaining and len(found) < max_effects:
-            base_bic = self.bic(current_ssr, k_fixed)
+            r0 = self._residual_matrix(self._simulate([], np.zeros((1, 0))))[0]
+            base_ssr, base_cl = self.ssr_signals(r0), self.corr_lengths(r0)
             sig = self.signature()
             self.say(f'round {len(rounds) + 1}: testing {len(remaining)} candidates '
                      f'(gap {", ".join(f"{k} {v:.3f}" for k, v in self.gaps().items())})')
             scored = []
             for c in remaining:
                 c = self.fit_candidate(c)
-                c.delta_bic = base_bic - self.bic(c.ssr, k_fixed + len(c.fields))
+                c.delta_bic = self.delta_bic(base_ssr, base_cl, c.ssr_signals,
+                                             c.corr_lengths, len(c.fields))
                 scored.append(c)
             scored.sort(key=lambda c: -c.delta_bic)
             best = scored[0]
-            gain = 1.0 - best.ssr / current_ssr if current_ssr > 0 else 0.0
+            # improvement: the largest decrease of one signal's gap (NRMSE; an effect may live
+            # in one signal only, e.g. a sensor bias in the position)
+            n = len(self.u)
+            gain = max((math.sqrt(s0 / n) - math.sqrt(s1 / n)
+                        for s0, s1 in zip(base_ssr, best.ssr_signals)), default=0.0)
             rounds.append({'signature': sig, 'ranking': [
                 {'name': c.name, 'kind': c.kind, 'delta_bic': c.delta_bic,
                  'parameters': dict(zip(c.param_names, c.values))} for c in scored]})
@@ -237,8 +262,7 @@ class Diagnoser:
             self.fixed_names += best.fields
             self.fixed_values += best.values
             self.fixed_bounds += best.bounds
-            k_fixed += len(best.fields)
-            current_ssr = min(best.ssr, self.refine_fixed())
+            self.refine_fixed()
             best.values = [self.fixed_values[self.fixed_names.index(f)] for f in best.fields]
             best.gap = self.gaps()
             (found if best.kind == 'effect' else recal).append(best)
