@@ -25,6 +25,14 @@ bandwidth [S]): the spool position, in command units (V), follows u as a first-o
 spool' = w (u - spool) with w = 2 pi ``spool_bandwidth``; w = 0 makes the spool follow u at once
 (the paper's model).
 
+Effects library (:mod:`hydro_plants.effects`, ``effects_for('pneumatic_cylinder')``): additive
+terms whose parameters are entries of the same flat vector, each at its neutral value the
+nominal model bit for bit. Friction effects (``coulomb_friction``, ``viscous_friction``,
+``stribeck_friction``, ``friction_asymmetry``) enter :func:`friction_force` and the stick test
+through :func:`breakaway_force`; valve effects (``valve_deadzone`` on the command ahead of the
+spool lag, ``valve_asymmetry`` on the exhaust edges) and ``internal_leakage`` enter
+:func:`valve_flows` / :func:`rhs`; ``payload_mass`` the mass of (7) and the load of (5).
+
 State ``[y, y', pa, pb, spool]`` (m, m/s, Pa abs, Pa abs, V); input u in V (+-2.5); external force
 ``f_ext`` in N along +y. Parameter vector in ``params.VECTOR_FIELDS`` order. Every function is
 the single implementation used by the plant node, in-process simulations, identification and
@@ -35,7 +43,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hydro_plants.pneumatic_cylinder.valve import chamber_flow
+from hydro_plants.pneumatic_cylinder.valve import chamber_flow, edge_flow, openings
 
 # parameter indices (must match params.VECTOR_FIELDS)
 AA, AB, YA0, YB0, HALF = 0, 1, 2, 3, 4
@@ -45,19 +53,78 @@ KAPPA, RGAS, TEMP = 11, 12, 13
 PS, PATM, UMAX = 14, 15, 16
 CMAX, XI0, BCR, RHO0, TSQ, RLAM = 17, 18, 19, 20, 21, 22
 KSTOP, CSTOP, PMIN, WSPOOL = 23, 24, 25, 26
-N_PARAMS = 27
+# effects library (hydro_plants.effects), additive terms, neutral = nominal model
+E_FC, E_FV, E_PEAK, E_VS, E_DFA = 27, 28, 29, 30, 31
+E_DEADZONE, E_ASYMMETRY, E_LEAK, E_PAYLOAD = 32, 33, 34, 35
+N_PARAMS = 36
 N_STATES = 5
+
+
+@njit(cache=True)
+def _asymmetric_flow(u, pr, p):
+    """chamber_flow of (B9) with the exhaust edge's conductance scaled by 1 + ratio
+    (valve_asymmetry)."""
+    xi = u / p[UMAX]
+    if xi > 1.0:
+        xi = 1.0
+    elif xi < -1.0:
+        xi = -1.0
+    cs, ce = openings(xi, p[CMAX], p[XI0])
+    ce *= 1.0 + p[E_ASYMMETRY]
+    return (edge_flow(cs, p[PS], pr, p[RHO0], p[TSQ], p[BCR], p[RLAM])
+            - edge_flow(ce, pr, p[PATM], p[RHO0], p[TSQ], p[BCR], p[RLAM]))
 
 
 @njit(cache=True)
 def valve_flows(u, pa, pb, p):
     """(fa(u, pa), fb(u, pb)) of eqs. (1)-(2), kg/s, from the valve model (B8)-(B9); ``u`` is
-    the spool position in command units (V)."""
-    fa = chamber_flow(u, pa, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
-                      p[TSQ], p[RLAM])
-    fb = chamber_flow(-u, pb, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
-                      p[TSQ], p[RLAM])
+    the spool position in command units (V). With ``valve_asymmetry`` the exhaust edges'
+    conductance is scaled; with ``internal_leakage`` the flow through the piston seal's leak
+    (ISO 6358 form (B8), conductance Cl, from the higher to the lower pressure) leaves one
+    chamber and enters the other."""
+    if p[E_ASYMMETRY] != 0.0:
+        fa = _asymmetric_flow(u, pa, p)
+        fb = _asymmetric_flow(-u, pb, p)
+    else:
+        fa = chamber_flow(u, pa, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
+                          p[TSQ], p[RLAM])
+        fb = chamber_flow(-u, pb, p[PS], p[PATM], p[UMAX], p[CMAX], p[XI0], p[BCR], p[RHO0],
+                          p[TSQ], p[RLAM])
+    if p[E_LEAK] > 0.0:
+        leak = edge_flow(p[E_LEAK], pa, pb, p[RHO0], p[TSQ], p[BCR], p[RLAM])
+        fa -= leak
+        fb += leak
     return fa, fb
+
+
+@njit(cache=True)
+def spool_command(u, p):
+    """The command that drives the spool: u through the dead band of ``valve_deadzone``
+    (u - w sgn u beyond |u| > w, 0 inside); u itself when the effect is off."""
+    w = p[E_DEADZONE]
+    if w <= 0.0:
+        return u
+    if u > w:
+        return u - w
+    if u < -w:
+        return u + w
+    return 0.0
+
+
+@njit(cache=True)
+def moving_mass(p):
+    """M of eq. (7) with the ``payload_mass`` effect's extra mass."""
+    return p[MASS] + p[E_PAYLOAD]
+
+
+@njit(cache=True)
+def load_force(p):
+    """F_l of eq. (5): 0 horizontal, -M g vertical; with ``payload_mass`` the gravity load of
+    the extra mass too, F_l (M + m) / M."""
+    m = p[E_PAYLOAD]
+    if m == 0.0:
+        return p[FL]
+    return p[FL] * (p[MASS] + m) / p[MASS]
 
 
 @njit(cache=True)
@@ -75,20 +142,46 @@ def end_stop_force(y, yd, p):
 @njit(cache=True)
 def piston_force(state, f_ext, p):
     """Fp of eq. (5) plus the external load and the end-stop contact, N."""
-    return (state[2] * p[AA] - state[3] * p[AB] + p[FL] + f_ext
+    return (state[2] * p[AA] - state[3] * p[AB] + load_force(p) + f_ext
             + end_stop_force(state[0], state[1], p))
 
 
 @njit(cache=True)
+def coulomb_level(direction, p):
+    """Coulomb friction (N) sliding in ``direction`` (> 0: extending): Fcf plus the
+    ``coulomb_friction`` and, signed, the ``friction_asymmetry`` effects."""
+    fc = p[FCF] + p[E_FC]
+    return fc + p[E_DFA] if direction > 0.0 else fc - p[E_DFA]
+
+
+@njit(cache=True)
+def breakaway_force(direction, p):
+    """Force (N) that breaks a stuck slide away in ``direction``: Fsf of eq. (6) plus the
+    ``stribeck_friction`` peak, and never below that direction's Coulomb level (static >=
+    kinetic friction; for the nominal parameters Fsf >= Fcf, so it is Fsf)."""
+    fs = p[FSF] + p[E_PEAK]
+    fc = coulomb_level(direction, p)
+    return fs if fs >= fc else fc
+
+
+@njit(cache=True)
 def friction_force(yd, fp, p):
-    """Fr of eq. (6) (corrected), Karnopp band |y'| < stick_velocity counted as rest."""
+    """Fr of eq. (6) (corrected), Karnopp band |y'| < stick_velocity counted as rest; with the
+    friction effects: break-away force :func:`breakaway_force`, sliding friction
+    Fc(dir) + (Cvf + dCv) y' + dFs exp(-(y'/vs)^2) sgn y' (the Stribeck term only for vs > 0)."""
     if abs(yd) < p[VSTICK]:
-        if abs(fp) <= p[FSF]:
+        fs = breakaway_force(fp, p)
+        if abs(fp) <= fs:
             return fp
-        return p[FSF] if fp > 0.0 else -p[FSF]
+        return fs if fp > 0.0 else -fs
+    f = (p[CVF] + p[E_FV]) * yd
+    if p[E_PEAK] != 0.0 and p[E_VS] > 0.0:
+        r = yd / p[E_VS]
+        st = p[E_PEAK] * np.exp(-r * r)
+        f += st if yd > 0.0 else -st
     if yd > 0.0:
-        return p[FCF] + p[CVF] * yd
-    return -p[FCF] + p[CVF] * yd
+        return coulomb_level(1.0, p) + f
+    return -coulomb_level(-1.0, p) + f
 
 
 @njit(cache=True)
@@ -112,13 +205,14 @@ def rhs(state, u, f_ext, p, out):
     fp = piston_force(state, f_ext, p)
     fr = friction_force(yd, fp, p)
     w = p[WSPOOL]
+    u = spool_command(u, p)
     spool = state[4] if w > 0.0 else u
     fa, fb = valve_flows(spool, pa, pb, p)
     la, lb = chamber_lengths(y, p)
     k = p[KAPPA]
     krt = k * p[RGAS] * p[TEMP]
     out[0] = yd
-    out[1] = (fp - fr) / p[MASS]
+    out[1] = (fp - fr) / moving_mass(p)
     out[2] = (krt * fa - k * pa * p[AA] * yd) / (p[AA] * la)
     out[3] = (krt * fb + k * pb * p[AB] * yd) / (p[AB] * lb)
     out[4] = w * (u - state[4]) if w > 0.0 else 0.0
@@ -127,14 +221,16 @@ def rhs(state, u, f_ext, p, out):
 @njit(cache=True)
 def _project(state, v_before, f_ext, p):
     """Pressure floor, and stick: a slide whose velocity entered the Karnopp band or changed
-    sign during the substep stops if the force cannot break it away (|Fp| <= Fsf)."""
+    sign during the substep stops if the force cannot break it away (|Fp| <= Fsf, or the
+    break-away force with the friction effects)."""
     if state[2] < p[PMIN]:
         state[2] = p[PMIN]
     if state[3] < p[PMIN]:
         state[3] = p[PMIN]
     v = state[1]
     if v != 0.0 and (abs(v) < p[VSTICK] or v * v_before < 0.0):
-        if abs(piston_force(state, f_ext, p)) <= p[FSF]:
+        fp = piston_force(state, f_ext, p)
+        if abs(fp) <= breakaway_force(fp, p):
             state[1] = 0.0
 
 

@@ -83,10 +83,12 @@ class PneumaticCylinder:
         p = self.vector[member]
         lo, hi = -p[k.XI0] * p[k.UMAX], p[k.XI0] * p[k.UMAX]
 
+        fl = k.load_force(p)      # F_l, with the payload_mass effect's gravity load
+
         def net(u):
             pa, pb = null_pressures(p, u)
-            return pa * p[k.AA] - pb * p[k.AB] + p[k.FL]
-        if p[k.FL] == 0.0:
+            return pa * p[k.AA] - pb * p[k.AB] + fl
+        if fl == 0.0:
             return 0.0
         f_lo, f_hi = net(lo), net(hi)
         if f_lo * f_hi > 0:

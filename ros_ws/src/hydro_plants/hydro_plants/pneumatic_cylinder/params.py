@@ -16,6 +16,14 @@ Test-to-test variation: the paper attributes the spread of its five repetitions 
 that varies from test to test (Sect. V-B). ``friction.test_to_test_std`` (relative standard
 deviation, 0 = off) lets a machine adapter draw one friction factor per run from its seed
 (:meth:`PneumaticParams.with_friction_factor`).
+
+Effects library (:mod:`hydro_plants.effects`, ``effects_for('pneumatic_cylinder')``): an
+``effects:`` section ``{effect name: {parameter: value}}`` switches additive terms on (extra
+Coulomb / viscous / break-away friction, friction asymmetry, a valve dead band, unequal exhaust
+edges, piston-seal leakage, extra moving mass); every effect parameter is an entry of the flat
+vector (field ``'<effect>.<parameter>'``), at its neutral value when the effect is not named, and
+then the model is the nominal one bit for bit. Effect sizes are extra amounts in their own units
+and are not scaled by the orientation or the per-run friction factor.
 """
 from __future__ import annotations
 
@@ -27,9 +35,12 @@ from typing import Any
 
 import numpy as np
 
+from hydro_plants.effects import (active_effects, effect_fields, effects_for, neutral_values,
+                                  parameter_by_field, read_effects)
 from hydro_plants.paramfile import ParameterError, Reader, load_yaml, packaged_params
 from hydro_plants.pneumatic_cylinder.valve import ValveConstants
 
+MACHINE = 'pneumatic_cylinder'
 ORIENTATIONS = ('horizontal', 'vertical')
 
 # Order of the flat parameter vector used by the numba kernels (see kernels.py).
@@ -42,7 +53,8 @@ VECTOR_FIELDS = (
     'max_conductance', 'underlap', 'critical_ratio', 'reference_density', 'temp_ratio_sqrt',
     'laminar_ratio', 'end_stop_stiffness', 'end_stop_damping', 'pressure_floor',
     'spool_rate',
-)
+) + effect_fields(MACHINE)
+EFFECT_FIELDS = effect_fields(MACHINE)
 INDEX = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 
 
@@ -94,6 +106,8 @@ class PneumaticParams:
     pressure_range: tuple[float, float] = (101325.0, 790801.0)  # Pa abs (0-100 psi gauge)
     initial_position: float = 0.0         # m, 0 = mid-stroke
     substeps: int = 10
+    # Effects switched on: {effect name: {parameter: value}} (hydro_plants.effects).
+    effects: dict[str, dict[str, float]] = field(default_factory=dict)
 
     # --- derived ----------------------------------------------------------------------
     @property
@@ -181,7 +195,51 @@ class PneumaticParams:
         return dataclasses.replace(self, friction_factor=max(0.5, 1.0 + self.test_to_test_std * z))
 
     def replace(self, **changes: Any) -> 'PneumaticParams':
-        return dataclasses.replace(self, **changes)
+        """A copy with attributes changed; effect parameters may be given by their vector
+        field, ``replace(**{'stribeck_friction.peak': 49.0})``."""
+        eff = {k: changes.pop(k) for k in [k for k in changes if '.' in k]}
+        out = dataclasses.replace(self, **changes)
+        if eff:
+            lib = effects_for(MACHINE)
+            merged = {n: dict(v) for n, v in out.effects.items()}
+            for fld, value in eff.items():
+                try:
+                    e, par = parameter_by_field(MACHINE, fld)
+                except KeyError:
+                    raise ParameterError(f'{fld!r} is not an effect parameter; effect fields: '
+                                         f'{", ".join(EFFECT_FIELDS)}') from None
+                vals = merged.setdefault(e.name, {p.name: p.neutral
+                                                  for p in lib[e.name].parameters})
+                vals[par.name] = float(value)
+            out = dataclasses.replace(out, effects=merged)
+        return out
+
+    def with_effects(self, effects: dict[str, dict[str, float]]) -> 'PneumaticParams':
+        """A copy with these effects switched on (``{name: {parameter: value}}``, the
+        parameter-file form; validated like the file), in addition to the present ones."""
+        merged = {n: dict(v) for n, v in self.effects.items()}
+        new, errors = read_effects(effects, MACHINE)
+        if errors:
+            raise ParameterError('effects: ' + '; '.join(errors))
+        for n, vals in new.items():
+            if n in merged:      # keep the parameters not named here
+                merged[n].update({k: vals[k] for k in (effects[n] or {})})
+            else:
+                merged[n] = vals
+        return dataclasses.replace(self, effects=merged)
+
+    def effect_values(self) -> dict[str, float]:
+        """field -> value of every effect parameter (neutral unless switched on)."""
+        values = neutral_values(MACHINE)
+        for name, vals in self.effects.items():
+            for k, v in vals.items():
+                values[f'{name}.{k}'] = float(v)
+        return values
+
+    @property
+    def active_effects(self) -> dict[str, dict[str, float]]:
+        """The effects that are on (size parameter not neutral)."""
+        return active_effects(self.effects, MACHINE)
 
     def vector(self) -> np.ndarray:
         """Flat float64 vector in :data:`VECTOR_FIELDS` order (kernel input)."""
@@ -191,6 +249,7 @@ class PneumaticParams:
                       coulomb_friction=s * self.coulomb_friction,
                       viscous_friction=s * self.viscous_friction,
                       temp_ratio_sqrt=math.sqrt(self.reference_temperature / self.temperature))
+        values.update(self.effect_values())
         return np.array([values[n] if n in values else getattr(self, n)
                          for n in VECTOR_FIELDS], dtype=np.float64)
 
@@ -270,6 +329,9 @@ class PneumaticParams:
             kw['pressure_range'] = (float(rng[0]), float(rng[1]))
         except (TypeError, ValueError, IndexError):
             r.errors.append('sensors.pressure_range: must be [low, high] in Pa abs')
+        effects, errors = read_effects(data.get('effects'), MACHINE)
+        r.errors.extend(errors)
+        kw['effects'] = effects
         r.check()
         out = cls(**kw)
         if out.coulomb_friction > out.static_friction:
@@ -316,6 +378,7 @@ class PneumaticParams:
                         'pressure_range': list(self.pressure_range)},
             'initial': {'position': self.initial_position},
             'simulation': {'substeps': self.substeps},
+            **({'effects': self.active_effects} if self.active_effects else {}),
         }
 
 
@@ -329,4 +392,5 @@ def load_pneumatic_params(path: str | Path | None = None,
 
 
 __all__ = ['PneumaticParams', 'Configuration', 'ORIENTATIONS', 'VECTOR_FIELDS', 'INDEX',
+           'EFFECT_FIELDS',
            'load_pneumatic_params']
