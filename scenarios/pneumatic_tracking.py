@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Pneumatic cylinder (seed 001) closed-loop tracking run over ROS 2.
 
-Starts the recorder, the pneumatic plant, the reference and one controller (SMCL or SMCN) as
+Starts the recorder, the pneumatic plant, the reference and one controller (SMCL or SMCN, or
+the identification experiment ``excitation``: periodic valve inputs, no tracking) as
 separate processes on a reserved ROS domain (localhost discovery), runs one of the paper's
 references in one of its six test conditions and writes the run folder: bag/ (rosbag2, MCAP),
 report.json, report.md, plots, logs/, params/ (the exact parameters every node ran with,
@@ -31,11 +32,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split('\n\n', 1)[1])
-    ap.add_argument('--controller', choices=pn.CONTROLLERS, default='smcn',
+    ap.add_argument('--controller', choices=pn.CONTROLLERS + ('excitation',), default='smcn',
                     help='smcl (linearised model, eqs. 8-12) or smcn (nonlinear model with the '
-                         'valve table, eqs. 13-22; default)')
+                         'valve table, eqs. 13-22; default); excitation: periodic valve inputs '
+                         'for identification (hydro-identify), the reference is not tracked')
     ap.add_argument('--controller-params', default='',
-                    help='controller parameter file (default: the packaged one of the family)')
+                    help='controller parameter file (default: the packaged one of the family; '
+                         'excitation: params/pneumatic_cylinder_excitation.yaml of '
+                         'hydro_controllers)')
     ap.add_argument('--condition', choices=CONDITIONS, default='horizontal_5.8kg',
                     help='orientation and payload (the paper\'s Tables I-VI; default '
                          'horizontal_5.8kg, the nominal)')
@@ -90,6 +94,9 @@ def main(argv=None) -> int:
     except ScenarioError as exc:
         print(f'scenario failed: {exc}', file=sys.stderr)
         return 2
+    if args.controller == 'excitation' and not args.controller_params:
+        from hydro_controllers.excitation import packaged_experiment_file
+        args.controller_params = str(packaged_experiment_file(pn.MACHINE))
     params = base.replace(initial_position=traj.start, test_to_test_std=args.friction_spread)
     (out / 'params').mkdir(parents=True, exist_ok=True)
     pfile = out / 'params' / 'pneumatic_cylinder_plant.yaml'
@@ -110,6 +117,9 @@ def main(argv=None) -> int:
                 'condition': args.condition, 'trajectory': args.trajectory if named else 'spec',
                 'mode': args.mode, 'duration_s': run_args.duration, 'seed': args.seed,
                 'load': args.load or 'none', 'rate_hz': args.rate}, machine=pn.MACHINE)
+            if args.controller == 'excitation':     # nothing tracked: no tracking metric
+                print(f'run folder: {out}')
+                return 0
             d = load_run(out / 'bag', pn.MACHINE)
             window = args.trajectory if named else 'cycloidal'   # whole run for a custom spec
             m = pn.case_metrics(window, d.t, d.position - d.reference, d.command,

@@ -62,6 +62,16 @@ class PeriodicExcitation:
 EXPERIMENTS = ('excitation',)
 
 
+def packaged_experiment_file(machine: str, name: str = 'excitation'):
+    """The packaged experiment file ``params/<machine>_<name>.yaml`` of a machine whose
+    experiment is not the crane default (None when there is none): the pneumatic cylinder's
+    valve inputs are in V and its position in m."""
+    from importlib import resources
+    from pathlib import Path
+    path = Path(str(resources.files('hydro_controllers') / 'params' / f'{machine}_{name}.yaml'))
+    return path if path.exists() else None
+
+
 def make_experiment(name: str, params_file: str | None = None) -> PeriodicExcitation:
     """An identification experiment by name; its optional YAML file holds
     ``{centre: rad, sweep: rad, kp: 1/rad, offset: -,

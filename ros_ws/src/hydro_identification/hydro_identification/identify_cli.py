@@ -4,6 +4,10 @@
         --params nominal.yaml --out OUT_DIR
     hydro-identify validate --recording OTHER_RUN --model forestry_crane \\
         --params OUT_DIR/params.yaml --out OUT_DIR2
+    hydro-identify diagnose --recording RUN_DIR --model pneumatic_cylinder --out OUT_DIR3
+
+Models: forestry_crane (seed 000; its own procedure, --method paper, is the default) and
+pneumatic_cylinder (seed 001; output error, the default for a model without a procedure).
 
 ``fit`` writes ``OUT_DIR/params.yaml`` (a parameter file the plant node starts from:
 ``-p params_file:=OUT_DIR/params.yaml``), ``report.json``, ``report.md`` and plots of measured
@@ -92,6 +96,8 @@ def _fit_section(model, params_nom, params_cal, cond, period, window):
 def cmd_fit(args) -> int:
     t_start = time.perf_counter()
     model = ident_model(args.model)
+    if args.method is None:      # the model's own procedure where it has one
+        args.method = 'paper' if hasattr(model, 'procedure') else 'output-error'
     out = _prepare_out(args.out)
     params = model.load_params(args.params)
     say(f'reading {args.recording}')
@@ -370,9 +376,10 @@ def build_parser() -> argparse.ArgumentParser:
                             '(default) or Savitzky-Golay')
     f = sub.add_parser('fit', help='calibrate parameters from a recording')
     common(f)
-    f.add_argument('--method', choices=('paper', 'output-error'), default='paper',
-                   help="paper: the model's own procedure (crane: seed 000 Sect. 4.1); "
-                        'output-error: generic simulation-error fit of --parameters')
+    f.add_argument('--method', choices=('paper', 'output-error'), default=None,
+                   help="paper: the model's own procedure (crane: seed 000 Sect. 4.1; the "
+                        'default for a model that has one); output-error: generic '
+                        'simulation-error fit of --parameters (the default otherwise)')
     f.add_argument('--parameters', default='',
                    help='output-error: comma-separated parameter names (default: the model\'s '
                         'usual set)')

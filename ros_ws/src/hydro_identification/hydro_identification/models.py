@@ -2,7 +2,16 @@
 
 One adapter per model id. The crane adapter also carries the paper's calibration procedure
 (seed 000 Sect. 4.1); every adapter supports the generic output-error estimator, which only
-needs a batch simulator and parameter names with bounds.
+needs a batch simulator and parameter names with bounds, and the diagnosis, which needs the
+machine's effects library (:func:`hydro_plants.effects.effects_for`) as candidates.
+
+What an adapter provides (the tools know nothing else of a machine): ``name``, ``signals``
+(recorded signals, names of :func:`hydro_identification.signals.default_map`), ``outputs``,
+``units``, ``oe_defaults`` (output-error parameters and their bounds as multiples of the
+nominal value), ``recalibration`` (base parameters no effect represents), and
+``load_params``, ``write_params``, ``param_value``, ``with_values``, ``condition`` (a
+uniform record -> ``q, qd, pa, pb, u, states``), ``simulator`` (a
+:class:`~hydro_identification.simulators.WindowSimulator`) and ``candidates``.
 """
 from __future__ import annotations
 
@@ -16,7 +25,35 @@ import yaml
 from hydro_identification.simulators import WindowSimulator
 
 
-class CraneIdentModel:
+class EffectsCandidatesMixin:
+    """``candidates`` from the machine's effects library and ``recalibration`` set, and
+    ``write_params`` for parameter sets with ``to_dict``."""
+
+    name = ''
+    recalibration: dict[str, tuple[str, float, float]] = {}
+
+    def write_params(self, params, path: Path, header: str = '') -> None:
+        text = yaml.safe_dump(params.to_dict(), sort_keys=False)
+        path.write_text((header + '\n' if header else '') + text)
+
+    def candidates(self, params) -> list:
+        """Every effect of the library plus base-parameter re-calibrations."""
+        from hydro_identification.diagnosis import Candidate
+        from hydro_plants.effects import effects_for
+        out = []
+        for eff in effects_for(self.name).values():
+            ps = eff.parameters
+            out.append(Candidate(eff.name, 'effect', eff.location, [p.field for p in ps],
+                                 [tuple(p.bounds) for p in ps], [p.neutral for p in ps],
+                                 [p.unit for p in ps], [p.name for p in ps]))
+        for name, (unit, lo, hi) in self.recalibration.items():
+            v = self.param_value(params, name)
+            out.append(Candidate(name, 'recalibration', 'model', [name], [(lo * v, hi * v)],
+                                 [v], [unit], [name]))
+        return out
+
+
+class CraneIdentModel(EffectsCandidatesMixin):
     """The forestry crane boom (hydro_plants.forestry_crane) for identification."""
 
     name = 'forestry_crane'
@@ -32,10 +69,6 @@ class CraneIdentModel:
     def load_params(self, path: str | Path | None):
         from hydro_plants.forestry_crane import load_crane_params
         return load_crane_params(path)
-
-    def write_params(self, params, path: Path, header: str = '') -> None:
-        text = yaml.safe_dump(params.to_dict(), sort_keys=False)
-        path.write_text((header + '\n' if header else '') + text)
 
     def param_value(self, params, name: str) -> float:
         from hydro_plants.forestry_crane.params import INDEX
@@ -84,28 +117,119 @@ class CraneIdentModel:
     recalibration = {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))',
                                                                              0.6, 1.5)}
 
-    def candidates(self, params) -> list:
-        """Every effect of the library plus base-parameter re-calibrations."""
-        from hydro_identification.diagnosis import Candidate
-        from hydro_plants.effects import effects_for
-        out = []
-        for eff in effects_for(self.name).values():
-            ps = eff.parameters
-            out.append(Candidate(eff.name, 'effect', eff.location, [p.field for p in ps],
-                                 [tuple(p.bounds) for p in ps], [p.neutral for p in ps],
-                                 [p.unit for p in ps], [p.name for p in ps]))
-        for name, (unit, lo, hi) in self.recalibration.items():
-            v = self.param_value(params, name)
-            out.append(Candidate(name, 'recalibration', 'model', [name], [(lo * v, hi * v)],
-                                 [v], [unit], [name]))
-        return out
-
     def procedure(self, params, cond, period, progress: Callable[[str], None]):
         from hydro_identification.crane_procedure import calibrate
         return calibrate(params, cond, period, progress=progress)
 
 
-MODELS: dict[str, Any] = {'forestry_crane': CraneIdentModel()}
+class PneumaticIdentModel(EffectsCandidatesMixin):
+    """The pneumatic rodless cylinder (hydro_plants.pneumatic_cylinder, seed 001).
+
+    Parameter names are those of the kernel's flat vector (``params.VECTOR_FIELDS``):
+    ``static_friction``, ``coulomb_friction``, ``viscous_friction`` (Fsf, Fcf, Cvf of eq. (6),
+    in the parameter set's orientation), ``max_conductance`` (Cmax, the valve's flow capacity)
+    and ``underlap`` (xi0) of (B8)-(B9), ... and the effect fields (``stribeck_friction.peak``).
+    Windows start from the measured state: the encoder position (centred on its count), the
+    smoothed velocity, both measured chamber pressures and the spool state that the recorded
+    commands give through the first-order spool lag.
+    """
+
+    name = 'pneumatic_cylinder'
+    signals = ('position', 'chamber_a_pressure', 'chamber_b_pressure', 'command')
+    outputs = ('position', 'chamber_a_pressure', 'chamber_b_pressure')
+    units = {'position': 'm', 'chamber_a_pressure': 'Pa', 'chamber_b_pressure': 'Pa',
+             'command': 'V'}
+    # output-error defaults: the friction of eq. (6) and the valve's capacity and underlap
+    oe_defaults = {'static_friction': (0.4, 2.0), 'coulomb_friction': (0.3, 2.0),
+                   'viscous_friction': (0.2, 4.0), 'max_conductance': (0.5, 2.0),
+                   'underlap': (0.3, 3.0)}
+    # base parameters whose error no effect of the library represents (re-calibration)
+    recalibration = {'max_conductance': ('m^3/(s Pa)', 0.6, 1.5), 'underlap': ('1', 0.5, 2.0)}
+    # friction entries of the vector are the file's values times the orientation / run factor
+    _friction = {'static_friction': 'static_friction', 'coulomb_friction': 'coulomb_friction',
+                 'viscous_friction': 'viscous_friction'}
+
+    def load_params(self, path: str | Path | None):
+        from hydro_plants.pneumatic_cylinder import load_pneumatic_params
+        return load_pneumatic_params(path)
+
+    def param_value(self, params, name: str) -> float:
+        from hydro_plants.pneumatic_cylinder.params import INDEX
+        return float(params.vector()[INDEX[name]])
+
+    def with_values(self, params, values: dict[str, float]):
+        """A parameter set with these vector entries (what a fit estimated); the friction
+        entries are divided by the orientation / run factor they carry in the vector."""
+        from hydro_plants.paramfile import ParameterError
+        from hydro_plants.pneumatic_cylinder.params import INDEX
+        changes: dict[str, float] = {}
+        for name, v in values.items():
+            if name not in INDEX:
+                raise KeyError(f'model {self.name} has no parameter {name!r}')
+            if name in self._friction:
+                changes[self._friction[name]] = float(v) / params.friction_scale
+            elif name == 'spool_rate':
+                changes['spool_bandwidth'] = float(v) / (2.0 * math.pi)
+            elif name == 'supply_pressure':
+                changes['supply_gauge'] = float(v) - params.atmosphere
+            elif name == 'moving_mass':
+                changes['carriage_mass'] = float(v) - params.configuration.payload
+            elif '.' in name or hasattr(params, name) and not isinstance(
+                    getattr(type(params), name, None), property):
+                changes[name] = float(v)
+            else:
+                raise ParameterError(f'{name} is derived from other parameters and cannot be '
+                                     'written to a parameter file; estimate those instead')
+        return params.replace(**changes)
+
+    def condition(self, uni, params, smoother: str = 'rts') -> dict[str, np.ndarray]:
+        """y, y', y'' by the smoother from the encoder; pa, pb as measured; u in V."""
+        from hydro_identification.conditioning import derivatives
+        h = uni.period
+        v = uni.values
+        res = params.encoder_resolution
+        # the encoder floors the position to its count: centre it
+        q, qd, qdd = derivatives(v['position'] + 0.5 * res, h, method=smoother,
+                                 resolution=res)
+        pa, pb = v['chamber_a_pressure'], v['chamber_b_pressure']
+        _, pa_dot, _ = derivatives(pa, h, method='savgol')
+        _, pb_dot, _ = derivatives(pb, h, method='savgol')
+        umax = params.command_range
+        u = np.clip(v['command'], -umax, umax)
+        states = np.column_stack([q, qd, pa, pb])
+        return {'q': q, 'qd': qd, 'qdd': qdd, 'pa': pa, 'pa_dot': pa_dot, 'pb': pb,
+                'pb_dot': pb_dot, 'u': u, 'states': states}
+
+    @staticmethod
+    def spool_states(u: np.ndarray, rate: float, period: float) -> np.ndarray:
+        """The spool position (V) at the start of every period from the commands: the exact
+        zero-order-hold solution of the first-order lag spool' = w (u - spool), w = ``rate``,
+        starting at rest at the first command; the command itself when w = 0."""
+        u = np.asarray(u, dtype=float)
+        if rate <= 0.0:
+            return u.copy()
+        a = math.exp(-rate * period)
+        s = np.empty_like(u)
+        s[0] = u[0]
+        for k in range(1, len(u)):
+            s[k] = u[k - 1] + (s[k - 1] - u[k - 1]) * a
+        return s
+
+    def simulator(self, params, cond: dict, period: float, window_s: float | None,
+                  burn_in_s: float = 0.0):
+        from hydro_plants.pneumatic_cylinder import kernels as K
+        from hydro_plants.pneumatic_cylinder.params import INDEX
+        spool = self.spool_states(cond['u'], params.spool_rate, period)
+        states = np.column_stack([cond['states'][:, :4], spool])
+        return WindowSimulator(
+            K.simulate_batch, params.vector(), INDEX, states, cond['u'], period,
+            params.substeps,
+            {'position': lambda s: s[..., 0], 'chamber_a_pressure': lambda s: s[..., 2],
+             'chamber_b_pressure': lambda s: s[..., 3]}, window_s, burn_in_s=burn_in_s)
+
+
+MODELS: dict[str, Any] = {'forestry_crane': CraneIdentModel(),
+                          'pneumatic_cylinder': PneumaticIdentModel()}
 
 
 def ident_model(name: str):
