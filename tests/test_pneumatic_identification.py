@@ -170,23 +170,28 @@ def test_validation_on_another_manoeuvre(fitted, recordings, tmp_path):
 
 # The nominal model of the diagnosis knows Coulomb and viscous friction but no break-away peak
 # (friction.static = friction.coulomb = 34 N); the "real" cylinder has the rig's stick-slip of
-# eq. (6), Fsf = 83 N: the stribeck_friction effect with a 49 N peak that vanishes as soon as
-# the slide moves (speed 0). Its kernel vector is the packaged model's.
+# eq. (6), Fsf = 83 N: the stribeck_friction effect with a 49 N peak (the friction drops to
+# the Coulomb level as soon as the slide moves): the packaged model's friction.
 HIDDEN_PEAK = 49.0
-# The size found: the peak trades against the Stribeck speed, a shape parameter the diagnosis
-# fits as well (a peak that decays over ~20 mm/s of slip acts like a smaller one that vanishes
-# at once): 25 %. The gap: the model without the peak slips early at every reversal; with the
-# peak found it shrinks at least fourfold on the position and both pressures.
-PEAK_TOLERANCE = 0.25
-GAP_FACTOR = 4.0
+# The size found: the break-away shows in the pressure build-up before every slip (1 kPa noise
+# is 0.7 N of force) and in the time of the slip (2 ms samples), but the simulation error is
+# discontinuous in the peak (a peak a little too large keeps a slide stuck that broke away, and
+# the whole window after it differs), so the search lands on the low side within a few N: 10 %.
+# The gap: the model without the peak slips early at every reversal; with the peak found it
+# shrinks at least fivefold on the position and both pressures (the rest is pressure noise and
+# the measured window starts).
+PEAK_TOLERANCE = 0.10
+GAP_FACTOR = 5.0
 
 
 def test_hidden_stick_slip_is_found_and_sized(tmp_path):
     nominal = param_file(tmp_path / 'nominal_no_breakaway.yaml', {('friction', 'static'): 34.0})
     true = param_file(tmp_path / 'real_cylinder.yaml', {('friction', 'static'): 34.0},
                       {'stribeck_friction': {'peak': HIDDEN_PEAK}})
-    assert np.array_equal(load_pneumatic_params(true).vector()[:27],
-                          load_pneumatic_params().vector()[:27])
+    from hydro_plants.pneumatic_cylinder import kernels as k
+    for direction in (1.0, -1.0):     # the real cylinder breaks away at the rig's 83 N
+        assert k.breakaway_force(direction, load_pneumatic_params(true).vector()) == \
+            k.breakaway_force(direction, load_pneumatic_params().vector()) == 83.0
     record(tmp_path / 'run', true, duration=10.0, seed=4)
     out = tmp_path / 'diag'
     proc = identify('diagnose', '--recording', tmp_path / 'run' / 'bag', '--model', MACHINE,

@@ -79,6 +79,15 @@ def estimate_input_delay(model, params, cond, period, window, max_delay: int = 4
     return int(np.argmin(costs))
 
 
+def input_delay(recording, model, params, cond, period, window) -> int:
+    """The command delay to compensate: 0 for a lockstep recording of our plant (the protocol
+    applies the command answering stamp k over period k; an estimate with parameters that are
+    still off can mistake a parameter error for a delay), else :func:`estimate_input_delay`."""
+    if recorded_mode(recording, model) == 'lockstep':
+        return 0
+    return estimate_input_delay(model, params, cond, period, window)
+
+
 def simulate_all(model, params, cond, period, window):
     sim = model.simulator(params, cond, period, window)
     out = sim.simulate([], np.zeros((1, 0)))
@@ -113,7 +122,7 @@ def cmd_fit(args) -> int:
     say(f'{len(uni.t)} samples at {1 / uni.period:.0f} Hz; conditioning ({args.smoother})')
     cond = model.condition(est, params, args.smoother)
     period = est.period
-    delay = estimate_input_delay(model, params, cond, period, args.window)
+    delay = input_delay(args.recording, model, params, cond, period, args.window)
     cond['u'] = shift_input(cond['u'], delay)
     say(f'input delay: {delay} period(s) between a command\'s stamp and its effect')
     if args.method == 'paper':
@@ -235,7 +244,7 @@ def cmd_validate(args) -> int:
     say(f'reading {args.recording}')
     uni = load_uniform(args.recording, args.map, model)
     cond = model.condition(uni, params, args.smoother)
-    delay = estimate_input_delay(model, params, cond, uni.period, args.window)
+    delay = input_delay(args.recording, model, params, cond, uni.period, args.window)
     cond['u'] = shift_input(cond['u'], delay)
     sim, meas, simulated = simulate_all(model, params, cond, uni.period, args.window)
     metrics = rep.fit_metrics(meas, simulated)

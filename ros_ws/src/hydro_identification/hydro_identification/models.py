@@ -146,6 +146,7 @@ class PneumaticIdentModel(EffectsCandidatesMixin):
     # base parameters whose error no effect of the library represents (re-calibration)
     recalibration = {'max_conductance': ('m^3/(s Pa)', 0.6, 1.5), 'underlap': ('1', 0.5, 2.0)}
     # friction entries of the vector are the file's values times the orientation / run factor
+    start_smoothing_s = 0.05
     _friction = {'static_friction': 'static_friction', 'coulomb_friction': 'coulomb_friction',
                  'viscous_friction': 'viscous_friction'}
 
@@ -192,11 +193,15 @@ class PneumaticIdentModel(EffectsCandidatesMixin):
         q, qd, qdd = derivatives(v['position'] + 0.5 * res, h, method=smoother,
                                  resolution=res)
         pa, pb = v['chamber_a_pressure'], v['chamber_b_pressure']
-        _, pa_dot, _ = derivatives(pa, h, method='savgol')
-        _, pb_dot, _ = derivatives(pb, h, method='savgol')
+        # window starts from smoothed pressures (cubic Savitzky-Golay over 50 ms, a third of
+        # the sensor noise): near the valve's null the chambers forget a start error only over
+        # ~1 s (the flow-pressure gain of the open-centre valve is small), so raw noisy starts
+        # would leave a pressure offset in each window that a parameter could fit
+        pa_s, pa_dot, _ = derivatives(pa, h, method='savgol', window_s=self.start_smoothing_s)
+        pb_s, pb_dot, _ = derivatives(pb, h, method='savgol', window_s=self.start_smoothing_s)
         umax = params.command_range
         u = np.clip(v['command'], -umax, umax)
-        states = np.column_stack([q, qd, pa, pb])
+        states = np.column_stack([q, qd, pa_s, pb_s])
         return {'q': q, 'qd': qd, 'qdd': qdd, 'pa': pa, 'pa_dot': pa_dot, 'pb': pb,
                 'pb_dot': pb_dot, 'u': u, 'states': states}
 

@@ -358,21 +358,20 @@ _PNEUMATIC: tuple[Effect, ...] = (
     Effect(
         'stribeck_friction', 'slide (break-away / stick-slip friction of the carriage and seals)',
         (_p('stribeck_friction', 'peak', 'N', 0.0, (0.0, 150.0), 49.0,
-            'extra static (break-away) friction above the present break-away force'),
-         _p('stribeck_friction', 'speed', 'm/s', 0.0, (0.0, 0.05), 0.0,
-            'Stribeck velocity vs over which the extra friction decays while sliding; 0 = it '
-            'vanishes as soon as the slide moves (the stick-slip form of eq. (6))')),
+            'extra static (break-away) friction above the present break-away force'),),
         'Static friction peak (stick-slip): the force that breaks a stuck slide away rises '
         'from Fsf to Fsf + dFs in eq. (6) (seed 001: Fsf = 83 N against Fcf = 34 N on the '
-        'rig), and while sliding the extra friction decays as dFs exp(-(y\'/vs)^2) sgn(y\') '
-        '(Gaussian Stribeck curve); vs = 0 is the discontinuous drop of eq. (6) itself. '
-        'Armstrong-Helouvry et al. (1994); Olsson et al. (1998); stick-slip of pneumatic '
-        'cylinders: Ning & Bone (seed 001, Sect. II).',
+        'rig), and the friction drops to the Coulomb level as soon as the slide moves: the '
+        'Stribeck curve in its limit of a vanishing Stribeck velocity, which is the form of '
+        'eq. (6). A Stribeck velocity is not a parameter here: at 500 Hz one count of the '
+        '0.01 mm encoder per period is 5 mm/s, so a decay over a few mm/s is not resolved and '
+        'trades against the peak. Armstrong-Helouvry et al. (1994); Olsson et al. (1998); '
+        'stick-slip of pneumatic cylinders: Ning & Bone (seed 001, Sect. II).',
         'the slide stays stuck where the model already moves: at every reversal and start the '
         'measured pressure difference builds up further (|pa - pb| A up to Fsf + dFs) before '
         'the slide breaks away, then it jumps (the stored force accelerates it); the position '
         'residual is a staircase at reversals and dwells, the pressure residual peaks just '
-        'before each break-away; negligible during fast motion (vs = 0).'),
+        'before each break-away; none during sliding.'),
     Effect(
         'friction_asymmetry', 'slide (direction-dependent friction of the carriage and seals)',
         (_p('friction_asymmetry', 'force', 'N', 0.0, (-30.0, 30.0), 8.0,

@@ -54,9 +54,9 @@ PS, PATM, UMAX = 14, 15, 16
 CMAX, XI0, BCR, RHO0, TSQ, RLAM = 17, 18, 19, 20, 21, 22
 KSTOP, CSTOP, PMIN, WSPOOL = 23, 24, 25, 26
 # effects library (hydro_plants.effects), additive terms, neutral = nominal model
-E_FC, E_FV, E_PEAK, E_VS, E_DFA = 27, 28, 29, 30, 31
-E_DEADZONE, E_ASYMMETRY, E_LEAK, E_PAYLOAD = 32, 33, 34, 35
-N_PARAMS = 36
+E_FC, E_FV, E_PEAK, E_DFA = 27, 28, 29, 30
+E_DEADZONE, E_ASYMMETRY, E_LEAK, E_PAYLOAD = 31, 32, 33, 34
+N_PARAMS = 35
 N_STATES = 5
 
 
@@ -167,18 +167,14 @@ def breakaway_force(direction, p):
 @njit(cache=True)
 def friction_force(yd, fp, p):
     """Fr of eq. (6) (corrected), Karnopp band |y'| < stick_velocity counted as rest; with the
-    friction effects: break-away force :func:`breakaway_force`, sliding friction
-    Fc(dir) + (Cvf + dCv) y' + dFs exp(-(y'/vs)^2) sgn y' (the Stribeck term only for vs > 0)."""
+    friction effects: break-away force :func:`breakaway_force` (with the ``stribeck_friction``
+    peak), sliding friction Fc(dir) + (Cvf + dCv) y'."""
     if abs(yd) < p[VSTICK]:
         fs = breakaway_force(fp, p)
         if abs(fp) <= fs:
             return fp
         return fs if fp > 0.0 else -fs
     f = (p[CVF] + p[E_FV]) * yd
-    if p[E_PEAK] != 0.0 and p[E_VS] > 0.0:
-        r = yd / p[E_VS]
-        st = p[E_PEAK] * np.exp(-r * r)
-        f += st if yd > 0.0 else -st
     if yd > 0.0:
         return coulomb_level(1.0, p) + f
     return -coulomb_level(-1.0, p) + f
