@@ -1,0 +1,179 @@
+"""The effects library of the pneumatic cylinder (hydro_plants.effects, issue 5).
+
+Neutral effects reproduce the nominal model bit for bit (golden trajectories made before the
+library, tests/data/make_pneumatic_reference.py); each effect at its typical size changes the
+response the way its documented physics says; effects in parameter files are validated and
+reach the plant adapter.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from hydro_plants.effects import effect_fields, effects_for
+from hydro_plants.machines import PneumaticAdapter
+from hydro_plants.paramfile import ParameterError, load_yaml, packaged_params
+from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
+from hydro_plants.pneumatic_cylinder import kernels as k
+from hydro_plants.pneumatic_cylinder.params import INDEX, VECTOR_FIELDS
+
+REF = Path(__file__).parent / 'data' / 'pneumatic_nominal_reference.npz'
+LIB = effects_for('pneumatic_cylinder')
+NAMES = sorted(LIB)
+
+
+@pytest.fixture(scope='module')
+def P():
+    return load_pneumatic_params()
+
+
+def test_library_names_and_vector_fields():
+    assert set(NAMES) == {'coulomb_friction', 'viscous_friction', 'stribeck_friction',
+                          'friction_asymmetry', 'valve_deadzone', 'valve_asymmetry',
+                          'internal_leakage', 'payload_mass'}
+    for e in LIB.values():
+        assert e.location and e.physics and e.signature and e.parameters
+        for p in e.parameters:
+            assert p.bounds[0] <= p.neutral <= p.bounds[1]
+            assert p.bounds[0] <= p.typical <= p.bounds[1]
+    expect = {k.E_FC: 'coulomb_friction.force', k.E_FV: 'viscous_friction.coefficient',
+              k.E_PEAK: 'stribeck_friction.peak', k.E_DFA: 'friction_asymmetry.force',
+              k.E_DEADZONE: 'valve_deadzone.width', k.E_ASYMMETRY: 'valve_asymmetry.ratio',
+              k.E_LEAK: 'internal_leakage.conductance', k.E_PAYLOAD: 'payload_mass.mass'}
+    assert {VECTOR_FIELDS[i]: i for i in expect} == {v: i for i, v in expect.items()}
+    assert set(expect.values()) == set(effect_fields('pneumatic_cylinder'))
+    assert len(VECTOR_FIELDS) == k.N_PARAMS == len(INDEX)
+
+
+def test_neutral_effects_reproduce_the_pre_effects_model(P):
+    ref = np.load(REF)
+    sets = [P, P.with_preset('vertical_10.8kg'),
+            P.replace(static_friction=95.0, coulomb_friction=28.0, viscous_friction=110.0,
+                      max_conductance=1.3e-8, underlap=0.045, spool_bandwidth=0.0)]
+    m = PneumaticCylinder(sets)
+    a = m.simulate(ref['u'], x0=m.equilibrium(-0.05), f_ext=ref['f'])
+    assert np.array_equal(a[:, ::5], ref['batch'])
+    m1 = PneumaticCylinder(P)
+    m1.reset(0.1)
+    steps = []
+    for i in range(600):
+        m1.step_one(0.3 * np.sin(i * 0.02), 20.0 * np.cos(i * 0.05), None if i % 3 else 3.1e-3)
+        steps.append(m1.states[0].copy())
+    assert np.array_equal(np.array(steps), ref['steps'])
+
+
+def run(params, u, x0=None):
+    m = PneumaticCylinder(params)
+    return m.simulate(u, x0=m.equilibrium(0.0) if x0 is None else x0)[0]
+
+
+U = np.repeat(np.random.default_rng(3).uniform(-0.3, 0.3, 16), 100)
+
+
+@pytest.mark.parametrize('name', NAMES)
+def test_an_effect_at_its_neutral_size_is_the_nominal_model(P, name):
+    """Size neutral, further parameters anywhere: nominal, exactly; and no effect is 'on'."""
+    e = LIB[name]
+    vals = {e.size.name: e.size.neutral}
+    for p in e.parameters[1:]:
+        vals[p.name] = 0.3 * p.bounds[0] + 0.7 * p.bounds[1]
+    q = P.with_effects({name: vals})
+    assert np.array_equal(run(P, U), run(q, U))
+    assert not q.active_effects
+
+
+@pytest.mark.parametrize('name', NAMES)
+def test_an_effect_at_its_typical_size_changes_the_response(P, name):
+    e = LIB[name]
+    q = P.with_effects({name: {e.size.name: e.size.typical}})
+    assert q.active_effects == {name: {p.name: (p.typical if p is e.size else p.neutral)
+                                       for p in e.parameters}}
+    a, b = run(P, U), run(q, U)
+    assert np.all(np.isfinite(b))
+    assert np.max(np.abs(a[:, 0] - b[:, 0])) > 1e-4 or \
+        np.max(np.abs(a[:, 2] - b[:, 2])) > 500.0, name
+
+
+def hold_force(params, push):
+    """Slide position after 0.5 s at rest with a constant external push (N), valve neutral."""
+    m = PneumaticCylinder(params)
+    x = m.equilibrium(0.0)
+    return m.simulate(np.zeros(250), x0=x, f_ext=np.full(250, push))[0, -1, 0]
+
+
+def test_breakaway_peak_holds_a_push_the_nominal_slide_gives_way_to(P):
+    q = P.with_effects({'stribeck_friction': {'peak': 20.0}})      # break-away 103 N
+    assert hold_force(P, 95.0) != 0.0                               # 95 N > Fsf = 83 N
+    assert hold_force(q, 95.0) == 0.0                               # held
+    assert hold_force(q, 110.0) > 1e-3                              # broken away
+
+
+def test_friction_effects_act_while_sliding_as_documented(P):
+    """A steady push well above break-away: the slide's acceleration falls by the extra
+    Coulomb friction; the asymmetry acts with the same sign in both directions."""
+    def accel(params, push):
+        m = PneumaticCylinder(params)
+        x = m.equilibrium(0.0)
+        x[0, 1] = 0.05 if push > 0 else -0.05           # already sliding
+        s = m.simulate(np.zeros(1), x0=x, f_ext=np.full(1, push))[0]
+        return (s[1, 1] - s[0, 1]) / 2e-3
+    mass = P.moving_mass
+    for push in (150.0, -150.0):
+        base = accel(P, push)
+        dc = accel(P.with_effects({'coulomb_friction': {'force': 15.0}}), push)
+        assert (base - dc) * np.sign(push) * mass == pytest.approx(15.0, rel=0.05)
+        da = accel(P.with_effects({'friction_asymmetry': {'force': 8.0}}), push)
+        assert (base - da) * mass == pytest.approx(8.0, rel=0.05)   # same sign both ways
+
+
+def test_valve_deadzone_keeps_small_commands_from_moving_the_slide(P):
+    q = P.with_effects({'valve_deadzone': {'width': 0.1}})
+    u = np.full(500, 0.08)
+    assert abs(run(P, u)[-1, 0]) > 1e-3 and run(q, u)[-1, 0] == 0.0
+
+
+def test_payload_mass_adds_gravity_load_vertically(P):
+    v = P.with_preset('vertical_5.8kg')
+    q = v.with_effects({'payload_mass': {'mass': 2.0}})
+    assert k.load_force(q.vector()) == pytest.approx(-(v.moving_mass + 2.0) * v.gravity)
+    assert k.load_force(P.with_effects({'payload_mass': {'mass': 2.0}}).vector()) == 0.0
+
+
+def test_parameter_file_with_effects_loads_validates_and_runs(P, tmp_path):
+    data = load_yaml(packaged_params('pneumatic_cylinder'))
+    data['effects'] = {'stribeck_friction': {'peak': 30.0}, 'valve_deadzone': {'width': 0.05}}
+    path = tmp_path / 'p.yaml'
+    path.write_text(yaml.safe_dump(data))
+    p = load_pneumatic_params(path)
+    assert p.active_effects == {'stribeck_friction': {'peak': 30.0},
+                                'valve_deadzone': {'width': 0.05}}
+    v = p.vector()
+    assert v[INDEX['stribeck_friction.peak']] == 30.0 and v[k.E_DEADZONE] == 0.05
+    path2 = tmp_path / 'p2.yaml'
+    path2.write_text(yaml.safe_dump(p.to_dict()))
+    assert load_pneumatic_params(path2).active_effects == p.active_effects
+    assert 'effects' not in P.to_dict()
+    ad = PneumaticAdapter(str(path), None, 2e-3, seed=0)
+    assert ad.model.vector[0, k.E_PEAK] == 30.0
+    assert p.replace(**{'stribeck_friction.peak': 10.0}).active_effects['stribeck_friction'] \
+        == {'peak': 10.0}
+    with pytest.raises(ParameterError, match='not an effect parameter'):
+        p.replace(**{'stribeck_friction.speed': 0.01})
+
+
+@pytest.mark.parametrize('effects, message', [
+    ({'valve_wear': {'x': 1}}, 'effects.valve_wear: unknown effect'),
+    ({'stribeck_friction': {'speed': 0.01}}, 'effects.stribeck_friction.speed: unknown'),
+    ({'stribeck_friction': {'peak': 500.0}}, 'outside the plausible range'),
+    ({'valve_deadzone': {'width': 'wide'}}, 'is not a number'),
+])
+def test_bad_effects_in_a_parameter_file_are_named(tmp_path, effects, message):
+    data = load_yaml(packaged_params('pneumatic_cylinder'))
+    data['effects'] = effects
+    path = tmp_path / 'bad.yaml'
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ParameterError, match=message):
+        load_pneumatic_params(path)
