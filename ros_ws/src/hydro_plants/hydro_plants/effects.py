@@ -38,6 +38,18 @@ delta']``):
 * the position measurement chain: ``backlash`` (play in the transmission from the boom joint
   to the angle sensor) then ``sensor_bias`` (zero offset), then the encoder's quantisation.
 
+Pneumatic rodless cylinder (``effects_for('pneumatic_cylinder')``), in the model of
+:mod:`hydro_plants.pneumatic_cylinder.kernels` (seed 001, eqs. (1)-(7); state ``[y, y', pa, pb,
+spool]``), sizes in N, N s/m, V, kg and m^3/(s Pa), extra amounts not scaled by the orientation:
+
+* friction of the slide, eq. (6): ``coulomb_friction``, ``viscous_friction``,
+  ``stribeck_friction`` (the break-away peak above Fsf: stick-slip), ``friction_asymmetry``;
+  the break-away force in each direction is never below that direction's Coulomb level;
+* the valve: ``valve_deadzone`` (dead band of the spool drive, ahead of the spool lag),
+  ``valve_asymmetry`` (exhaust edges' conductance);
+* the cylinder: ``internal_leakage`` (across the piston seal, ISO 6358 form), ``payload_mass``
+  (extra moving mass, and its weight when vertical).
+
 Sources: M. Jelali & A. Kroll, *Hydraulic Servo-systems: Modelling, Identification and
 Control*, Springer 2003; H. E. Merritt, *Hydraulic Control Systems*, Wiley 1967; H. Olsson,
 K. J. Astrom, C. Canudas de Wit, M. Gafvert, P. Lischinsky, "Friction models and friction
