@@ -62,7 +62,7 @@ RECOVERED = {
 
 
 def run_args(**kw):
-    base = dict(duration=10.0, mode='lockstep', rate=pn.RATE, seed=0, preset='',
+    base = dict(duration=8.0, mode='lockstep', rate=pn.RATE, seed=0, preset='',
                 plant_params='', load='', trajectory=json.dumps(pn.trajectory_spec('sine_0.5Hz')),
                 watchdog_periods=10, domain_id=None)
     base.update(kw)
@@ -105,9 +105,9 @@ def truth(tmp_path_factory):
 @pytest.fixture(scope='module')
 def recordings(truth, tmp_path_factory):
     d = tmp_path_factory.mktemp('rec')
-    record(d / 'excitation', truth, duration=10.0, seed=1)
+    record(d / 'excitation', truth, duration=8.0, seed=1)
     # another manoeuvre: closed-loop SMCN tracking of the paper's 70 mm, 0.5 Hz sine
-    record(d / 'tracking', truth, family='smcn', duration=6.0, seed=2)
+    record(d / 'tracking', truth, family='smcn', duration=4.0, seed=2)
     return d
 
 
@@ -192,7 +192,7 @@ def test_hidden_stick_slip_is_found_and_sized(tmp_path):
     for direction in (1.0, -1.0):     # the real cylinder breaks away at the rig's 83 N
         assert k.breakaway_force(direction, load_pneumatic_params(true).vector()) == \
             k.breakaway_force(direction, load_pneumatic_params().vector()) == 83.0
-    record(tmp_path / 'run', true, duration=10.0, seed=4)
+    record(tmp_path / 'run', true, duration=8.0, seed=4)
     out = tmp_path / 'diag'
     proc = identify('diagnose', '--recording', tmp_path / 'run' / 'bag', '--model', MACHINE,
                     '--params', nominal, '--out', out, '--max-effects', 2)
