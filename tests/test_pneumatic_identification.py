@@ -166,6 +166,18 @@ def test_validation_on_another_manoeuvre(fitted, recordings, tmp_path):
         assert cal[sig]['nrmse'] < 0.5 * nom[sig]['nrmse'], (sig, cal[sig], nom[sig])
 
 
+def test_bad_requests_are_one_line_errors(recordings, tmp_path):
+    exc, short = recordings / 'excitation' / 'bag', recordings / 'tracking' / 'bag'
+    for rec, extra, message in ((exc, ('--method', 'paper'), 'has no paper procedure'),
+                                (exc, ('--parameters', 'half_stroke'), 'is derived from other'),
+                                (exc, ('--parameters', 'bogus'), "no parameter 'bogus'"),
+                                (short, (), 'the record is too short: 1400 samples')):
+        proc = identify('fit', '--recording', rec, '--model', MACHINE, '--out',
+                        tmp_path / f'o{len(message)}', *extra)
+        assert proc.returncode == 2 and message in proc.stderr, proc.stderr
+        assert 'Traceback' not in proc.stderr
+
+
 # --- (b) hidden stick-slip friction, found by the diagnosis ------------------------------------
 
 # The nominal model of the diagnosis knows Coulomb and viscous friction but no break-away peak

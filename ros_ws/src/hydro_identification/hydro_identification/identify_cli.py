@@ -144,6 +144,8 @@ def cmd_fit(args) -> int:
             lo_f, hi_f = model.oe_defaults.get(n, (0.2, 5.0))
             lo, hi = sorted((lo_f * nom, hi_f * nom))
             bounds.append((lo, hi if hi > lo else lo + 1.0))
+        # before the search: every estimate must be writable to the parameter file
+        model.with_values(params, {n: model.param_value(params, n) for n in names})
         sim = model.simulator(params, cond, period, args.window)
         meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
                              'chamber_b_pressure': cond['pb']})
