@@ -377,7 +377,8 @@ def build_parser() -> argparse.ArgumentParser:
                             'recordings need none')
         p.add_argument('--model', required=True, choices=sorted(MODELS), help='model id')
         p.add_argument('--params', type=Path, default=None,
-                       help='parameter file (fit: the nominal start; validate: the one to test)')
+                       help='parameter file (fit: the nominal start; validate: the one to test; '
+                            'diagnose: the nominal model; default: the packaged file of --model)')
         p.add_argument('--out', type=Path, required=True, help='output folder (new or empty)')
         p.add_argument('--window', type=float, default=2.0,
                        help='simulation window, s: each window starts from the measured state '
