@@ -4,6 +4,10 @@
         --params nominal.yaml --out OUT_DIR
     hydro-identify validate --recording OTHER_RUN --model forestry_crane \\
         --params OUT_DIR/params.yaml --out OUT_DIR2
+    hydro-identify diagnose --recording RUN_DIR --model pneumatic_cylinder --out OUT_DIR3
+
+Models: forestry_crane (seed 000; its own procedure, --method paper, is the default) and
+pneumatic_cylinder (seed 001; output error, the default for a model without a procedure).
 
 ``fit`` writes ``OUT_DIR/params.yaml`` (a parameter file the plant node starts from:
 ``-p params_file:=OUT_DIR/params.yaml``), ``report.json``, ``report.md`` and plots of measured
@@ -75,6 +79,15 @@ def estimate_input_delay(model, params, cond, period, window, max_delay: int = 4
     return int(np.argmin(costs))
 
 
+def input_delay(recording, model, params, cond, period, window) -> int:
+    """The command delay to compensate: 0 for a lockstep recording of our plant (the protocol
+    applies the command answering stamp k over period k; an estimate with parameters that are
+    still off can mistake a parameter error for a delay), else :func:`estimate_input_delay`."""
+    if recorded_mode(recording, model) == 'lockstep':
+        return 0
+    return estimate_input_delay(model, params, cond, period, window)
+
+
 def simulate_all(model, params, cond, period, window):
     sim = model.simulator(params, cond, period, window)
     out = sim.simulate([], np.zeros((1, 0)))
@@ -92,6 +105,8 @@ def _fit_section(model, params_nom, params_cal, cond, period, window):
 def cmd_fit(args) -> int:
     t_start = time.perf_counter()
     model = ident_model(args.model)
+    if args.method is None:      # the model's own procedure where it has one
+        args.method = 'paper' if hasattr(model, 'procedure') else 'output-error'
     out = _prepare_out(args.out)
     params = model.load_params(args.params)
     say(f'reading {args.recording}')
@@ -107,7 +122,7 @@ def cmd_fit(args) -> int:
     say(f'{len(uni.t)} samples at {1 / uni.period:.0f} Hz; conditioning ({args.smoother})')
     cond = model.condition(est, params, args.smoother)
     period = est.period
-    delay = estimate_input_delay(model, params, cond, period, args.window)
+    delay = input_delay(args.recording, model, params, cond, period, args.window)
     cond['u'] = shift_input(cond['u'], delay)
     say(f'input delay: {delay} period(s) between a command\'s stamp and its effect')
     if args.method == 'paper':
@@ -129,6 +144,8 @@ def cmd_fit(args) -> int:
             lo_f, hi_f = model.oe_defaults.get(n, (0.2, 5.0))
             lo, hi = sorted((lo_f * nom, hi_f * nom))
             bounds.append((lo, hi if hi > lo else lo + 1.0))
+        # before the search: every estimate must be writable to the parameter file
+        model.with_values(params, {n: model.param_value(params, n) for n in names})
         sim = model.simulator(params, cond, period, args.window)
         meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
                              'chamber_b_pressure': cond['pb']})
@@ -229,7 +246,7 @@ def cmd_validate(args) -> int:
     say(f'reading {args.recording}')
     uni = load_uniform(args.recording, args.map, model)
     cond = model.condition(uni, params, args.smoother)
-    delay = estimate_input_delay(model, params, cond, uni.period, args.window)
+    delay = input_delay(args.recording, model, params, cond, uni.period, args.window)
     cond['u'] = shift_input(cond['u'], delay)
     sim, meas, simulated = simulate_all(model, params, cond, uni.period, args.window)
     metrics = rep.fit_metrics(meas, simulated)
@@ -360,7 +377,8 @@ def build_parser() -> argparse.ArgumentParser:
                             'recordings need none')
         p.add_argument('--model', required=True, choices=sorted(MODELS), help='model id')
         p.add_argument('--params', type=Path, default=None,
-                       help='parameter file (fit: the nominal start; validate: the one to test)')
+                       help='parameter file (fit: the nominal start; validate: the one to test; '
+                            'diagnose: the nominal model; default: the packaged file of --model)')
         p.add_argument('--out', type=Path, required=True, help='output folder (new or empty)')
         p.add_argument('--window', type=float, default=2.0,
                        help='simulation window, s: each window starts from the measured state '
@@ -370,9 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
                             '(default) or Savitzky-Golay')
     f = sub.add_parser('fit', help='calibrate parameters from a recording')
     common(f)
-    f.add_argument('--method', choices=('paper', 'output-error'), default='paper',
-                   help="paper: the model's own procedure (crane: seed 000 Sect. 4.1); "
-                        'output-error: generic simulation-error fit of --parameters')
+    f.add_argument('--method', choices=('paper', 'output-error'), default=None,
+                   help="paper: the model's own procedure (crane: seed 000 Sect. 4.1; the "
+                        'default for a model that has one); output-error: generic '
+                        'simulation-error fit of --parameters (the default otherwise)')
     f.add_argument('--parameters', default='',
                    help='output-error: comma-separated parameter names (default: the model\'s '
                         'usual set)')
