@@ -92,3 +92,32 @@ def test_scenario_refuses_bad_arguments(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and 'not empty' in proc.stderr
     assert (full / 'keep.txt').read_text() == 'precious'
+
+
+def test_valve_command_chain_play_rounding_and_latency():
+    """The rig's command chain of the packaged file: a 0.4 % play, 12-bit rounding, noise;
+    the adapter holds the old command for the output latency."""
+    from hydro_plants.machines import PneumaticAdapter, command_chain_of_file
+    from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
+    packaged = command_chain_of_file(None)
+    assert packaged.hysteresis == 0.004 and packaged.dac_bits == 12
+    assert packaged.electrical_noise_std > 0 and packaged.output_latency > 0
+    play = ValveCommandChain(CommandChainConstants(hysteresis=0.004), 2.5)
+    assert play.apply(0.005) == 0.0                       # inside the 0.02 V wide loop
+    assert play.apply(0.11) == pytest.approx(0.10)        # dragged along at the half width
+    assert play.apply(0.105) == pytest.approx(0.10)       # reversal: held
+    assert play.apply(0.0) == pytest.approx(0.01)
+    dac = ValveCommandChain(CommandChainConstants(dac_bits=12), 2.5)
+    assert dac.apply(0.1234) == pytest.approx(round(0.1234 / (5 / 4096)) * 5 / 4096)
+    assert dac.apply(9.0) == 2.5
+    with pytest.raises(ValueError, match='valve_command.hysteresis'):
+        CommandChainConstants.from_dict({'hysteresis': -1, 'bogus': 1})
+    late = PneumaticAdapter(None, None, 2e-3, seed=0, command_chain=CommandChainConstants(
+        output_latency=1e-3))
+    prompt = PneumaticAdapter(None, None, 2e-3, seed=0, command_chain=CommandChainConstants())
+    for a in (late, prompt):
+        a.step(0.0, [2.5])
+    # half the period at the old (holding) command: about half the pressure rise
+    rise = [a.true_state()['chamber_a_pressure'] - prompt.model.equilibrium(0.0)[0, 2]
+            for a in (late, prompt)]
+    assert 0.3 * rise[1] < rise[0] < 0.7 * rise[1]

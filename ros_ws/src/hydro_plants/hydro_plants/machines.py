@@ -13,7 +13,9 @@ from hydro_msgs_py.interfaces import MachineInterface, machine_interface
 
 from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
 from hydro_plants.loads import make_load
+from hydro_plants.paramfile import load_yaml, packaged_params
 from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
+from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
 from hydro_plants.sensors import CraneSensors, PneumaticSensors
 
 
@@ -62,13 +64,20 @@ class PneumaticAdapter:
     pa Aa - pb Ab (N); the external load's value is a force along the slide (N). When the
     parameter file sets ``friction.test_to_test_std``, the run's friction factor is drawn from
     ``seed`` (one "test" of the paper's repetitions); ``seed`` also seeds the pressure noise.
+
+    The command passes through the rig's valve command chain
+    (:class:`~hydro_plants.pneumatic_cylinder.valve.ValveCommandChain`: DAC rounding,
+    electrical noise, spool hysteresis, output latency) of the parameter file's
+    ``valve_command`` section -- of ``params_file`` (the packaged file when empty), or
+    ``command_chain`` when given -- before the model integrates it.
     """
 
     machine = 'pneumatic_cylinder'
     neutral = 0.0
 
     def __init__(self, params_file: str | None, preset: str | None, control_period: float,
-                 seed: int, load: Any = None, sensor_noise: bool = True, params: Any = None):
+                 seed: int, load: Any = None, sensor_noise: bool = True, params: Any = None,
+                 command_chain: CommandChainConstants | None = None):
         self.interface: MachineInterface = machine_interface(self.machine)
         base = params if params is not None else load_pneumatic_params(params_file or None,
                                                                        preset or None)
@@ -78,11 +87,20 @@ class PneumaticAdapter:
         self.command_range = (-umax, umax)
         self.sensors = PneumaticSensors.from_params(self.params, seed=seed, noise=sensor_noise)
         self.load = make_load(load)
+        if command_chain is None:
+            command_chain = command_chain_of_file(params_file or None)
+        self.chain = ValveCommandChain(command_chain, umax, seed=seed)
         self.model.reset()
+        self._restart_chain()
+
+    def _restart_chain(self) -> None:
+        self.chain.reset(float(self.model.states[0][4]))   # the spool's holding command
+        self._spool_command = self.chain.spool_command
 
     def reset(self, position: float) -> None:
         """At rest at ``position`` (m), held by the valve (in-process runs start here)."""
         self.model.reset(position)
+        self._restart_chain()
 
     def measure(self, stamp_ns: int) -> Measurement:
         y, pressures = self.sensors.measure(self.model.states[0])
@@ -92,7 +110,21 @@ class PneumaticAdapter:
     def step(self, t: float, command: list[float], elapsed: float | None = None) -> None:
         """Integrate one period (``elapsed`` s of wall time in realtime, else the period)."""
         f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        self.model.step_one(command[0], f, elapsed)
+        if not self.chain.active:
+            self.model.step_one(command[0], f, elapsed)
+            return
+        u = self.chain.apply(command[0])
+        latency = self.chain.constants.output_latency
+        if latency > 0.0:
+            # the previous command stays on the valve until the new one is output
+            dt = self.model.control_period if elapsed is None else elapsed
+            tau = min(latency, dt)
+            self.model.step_one(self._spool_command, f, tau)
+            if dt - tau > 0.0:
+                self.model.step_one(u, f, dt - tau)
+        else:
+            self.model.step_one(u, f, elapsed)
+        self._spool_command = u
 
     def true_state(self) -> dict[str, float]:
         s = self.model.states[0]
@@ -102,6 +134,13 @@ class PneumaticAdapter:
     def finite(self) -> bool:
         import numpy as np
         return bool(np.all(np.isfinite(self.model.states)))
+
+
+def command_chain_of_file(params_file: str | None) -> CommandChainConstants:
+    """The ``valve_command`` section of a pneumatic parameter file (the packaged file when
+    None); a file without the section has the chain off."""
+    path = packaged_params('pneumatic_cylinder') if not params_file else params_file
+    return CommandChainConstants.from_dict(load_yaml(path).get('valve_command'), str(path))
 
 
 ADAPTERS = {'forestry_crane': CraneAdapter, 'pneumatic_cylinder': PneumaticAdapter}

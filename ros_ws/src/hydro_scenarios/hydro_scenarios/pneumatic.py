@@ -156,6 +156,23 @@ def case_params(case: Case, base: Any = None, test_to_test_std: float = TEST_TO_
         initial_position=start, test_to_test_std=test_to_test_std)
 
 
+def case_command_chain(chain: Any = None):
+    """The rig's valve command chain of a case (DAC, electrical noise, spool hysteresis,
+    output latency): the packaged parameter file's ``valve_command`` section unless
+    ``chain`` (a :class:`~hydro_plants.pneumatic_cylinder.valve.CommandChainConstants`) is
+    given."""
+    from hydro_plants.machines import command_chain_of_file
+    return command_chain_of_file(None) if chain is None else chain
+
+
+def case_params_file_dict(params: Any, chain: Any) -> dict[str, Any]:
+    """The parameter-file form of a case's plant (what the plant node loads): the model's
+    parameters and the command chain's section."""
+    data = params.to_dict()
+    data['valve_command'] = chain.to_dict()
+    return data
+
+
 def case_metrics(trajectory: str, t: np.ndarray, error: np.ndarray, command: np.ndarray,
                  command_limit: float = 2.5) -> dict[str, Any]:
     """RMSE (27), max |e| in the window, saturated share of the command, steady-state errors
@@ -195,7 +212,8 @@ def run_case_inprocess(case: Case, seed: int, base: Any = None, rate: float = RA
     from hydro_scenarios.inprocess import run_lockstep
     params = case_params(case, base, test_to_test_std)
     traj = make_trajectory(trajectory_spec(case.trajectory))
-    adapter = PneumaticAdapter(None, None, 1.0 / rate, seed=seed, params=params)
+    adapter = PneumaticAdapter(None, None, 1.0 / rate, seed=seed, params=params,
+                               command_chain=case_command_chain())
     ctrl = make_controller(case.controller, machine=MACHINE, control_period=1.0 / rate)
     run = run_lockstep(adapter, ctrl, traj, traj.duration if duration is None else duration,
                        rate)
@@ -219,7 +237,8 @@ def run_case_graph(case: Case, seed: int, out: Path, base: Any = None, rate: flo
     (out / 'params').mkdir(parents=True, exist_ok=True)
     params = case_params(case, base, test_to_test_std)
     pfile = out / 'params' / 'pneumatic_cylinder_case.yaml'
-    pfile.write_text(yaml.safe_dump(params.to_dict(), sort_keys=False))
+    pfile.write_text(yaml.safe_dump(case_params_file_dict(params, case_command_chain()),
+                                    sort_keys=False))
     spec = trajectory_spec(case.trajectory)
     traj = make_trajectory(spec)
     args = SimpleNamespace(mode='lockstep', rate=rate,
@@ -527,6 +546,7 @@ def render_markdown(tables: dict[str, list[dict[str, Any]]], claims: list[dict[s
 
 
 __all__ = ['Case', 'all_cases', 'trajectory_spec', 'evaluation_window', 'case_params',
+           'case_command_chain', 'case_params_file_dict',
            'case_metrics', 'run_case_inprocess', 'run_case_graph', 'run_matrix', 'summarise',
            'evaluate_claims', 'render_markdown', 'TABLE_IDS', 'TRAJECTORIES', 'CONTROLLERS',
            'MACHINE', 'RATE', 'TEST_TO_TEST_STD']

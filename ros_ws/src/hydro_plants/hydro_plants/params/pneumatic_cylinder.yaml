@@ -56,6 +56,27 @@ valve:
   # this bandwidth between u and the spool; 0 = none (the paper's model) [S: 120 Hz].
   spool_bandwidth: 120.0
 
+valve_command:
+  # The rig between the controller's u and the spool, left out of eqs. (1)-(2) (the paper
+  # neglects the spool, Sect. III). Read by the plant adapter (hydro_plants.machines) through
+  # hydro_plants.pneumatic_cylinder.valve.ValveCommandChain; 0 = off. Part of the paper's rig,
+  # so on here.
+  # Spool hysteresis, fraction of the full spool stroke, as a play element: the MPYE data
+  # sheet's maximum, 0.4 % (proportional-solenoid hysteresis and spool friction) [A: data-sheet
+  # maximum as the worst case; the rig's own valve was not characterised in the paper].
+  hysteresis: 0.004
+  # Resolution of the PC's analogue output over the valve's 0-10 V (u = +-2.5 V through the
+  # preamp, Sect. II): 12 bits -> 1.2 mV of u [A: the usual converter of a PC I/O board of the
+  # paper's time; the board is not named].
+  dac_bits: 12
+  # White electrical noise at the valve input (converter, preamp, cable pick-up), in V of u:
+  # 1 mV (2 mV at the 0-10 V valve input, 0.02 % of its span) [A: a quiet laboratory set-up].
+  electrical_noise_std: 1.0e-3
+  # Sampling instant -> new command at the valve: reading the encoder counter and two A/D
+  # channels, computing the law and writing the D/A on a Pentium PC in C (Sect. II); the old
+  # command is held meanwhile [A: 0.1 ms, a few ISA-bus conversions and accesses].
+  output_latency: 1.0e-4
+
 friction:
   # Eq. (6) with Karnopp band; experimentally determined for 5.8 kg, horizontal [S]
   static: 83.0            # N, Fsf, stick-slip (break-away) force [S]

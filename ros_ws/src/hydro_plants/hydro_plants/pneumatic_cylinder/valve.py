@@ -213,5 +213,126 @@ class ValveTable:
         return float(np.interp(target, curve, self.commands))
 
 
+# --- the rig's command chain: what eqs. (1)-(7) leave out between u and the spool ------------
+
+COMMAND_CHAIN_KEYS = ('hysteresis', 'dac_bits', 'electrical_noise_std', 'output_latency')
+
+
+@dataclass(frozen=True)
+class CommandChainConstants:
+    """Effects of the rig between the controller's u and the valve spool that the paper's model
+    (eqs. (1)-(2): flow = f(u, p), spool dynamics neglected) leaves out. Every value 0 = off.
+
+    hysteresis:
+        Width of the spool's hysteresis loop as a fraction of the full spool stroke (u from
+        -2.5 V to +2.5 V), modelled as a play (backlash) element: the spool command moves only
+        once the input has crossed the loop's half width (magnetic hysteresis of the
+        proportional solenoid and spool friction).
+    dac_bits:
+        Resolution of the PC's analogue output over the valve's 0-10 V input range (the preamp
+        maps u = +-2.5 V onto it, Sect. II): u is rounded to 2 * command_range / 2**bits.
+    electrical_noise_std:
+        V in units of u: white noise added at the valve input each period (DAC, preamp and
+        cable pick-up).
+    output_latency:
+        s from the sampling instant to the new command reaching the valve (conversion,
+        computation and output of one control period); the previous command is held meanwhile.
+    """
+
+    hysteresis: float = 0.0
+    dac_bits: int = 0
+    electrical_noise_std: float = 0.0
+    output_latency: float = 0.0
+
+    @classmethod
+    def from_dict(cls, section: dict | None, source: str = '<params>') -> 'CommandChainConstants':
+        """From a parameter file's ``valve_command`` section (missing keys: off); every bad
+        value in one ValueError."""
+        section = section or {}
+        if not isinstance(section, dict):
+            raise ValueError(f'{source}: valve_command must be a mapping')
+        errors = [f'valve_command.{k}: unknown (known: {", ".join(COMMAND_CHAIN_KEYS)})'
+                  for k in sorted(set(section) - set(COMMAND_CHAIN_KEYS))]
+        values: dict[str, float] = {}
+        for key in COMMAND_CHAIN_KEYS:
+            v = section.get(key, 0)
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                errors.append(f'valve_command.{key}: {v!r} is not a number')
+                continue
+            if not math.isfinite(x) or x < 0:
+                errors.append(f'valve_command.{key}: {v!r} must be a finite number >= 0')
+            values[key] = x
+        if values.get('hysteresis', 0.0) >= 1.0:
+            errors.append('valve_command.hysteresis: must be a fraction of the stroke (< 1)')
+        if errors:
+            raise ValueError(f'{source}: ' + '; '.join(errors))
+        return cls(hysteresis=values['hysteresis'], dac_bits=int(values['dac_bits']),
+                   electrical_noise_std=values['electrical_noise_std'],
+                   output_latency=values['output_latency'])
+
+    def to_dict(self) -> dict[str, float]:
+        return {'hysteresis': self.hysteresis, 'dac_bits': self.dac_bits,
+                'electrical_noise_std': self.electrical_noise_std,
+                'output_latency': self.output_latency}
+
+
+class ValveCommandChain:
+    """u (V) as the controller outputs it -> the spool command the valve acts on.
+
+    In order: the DAC's rounding (``dac_bits``), electrical noise at the valve input
+    (``electrical_noise_std``, seeded), clip to the command range, then the spool's hysteresis
+    as a play element of total width ``hysteresis`` x 2 command_range. The output latency is
+    applied by the caller (it splits the period; see the plant adapter). Plain Python, one
+    call per control period.
+
+    Parameters
+    ----------
+    constants:
+        :class:`CommandChainConstants`.
+    command_range:
+        V, |u| of a fully open spool (2.5 V).
+    seed:
+        Seed of the noise.
+    """
+
+    def __init__(self, constants: CommandChainConstants, command_range: float, seed: int = 0):
+        self.constants = constants
+        self.command_range = float(command_range)
+        self.step_size = (2.0 * self.command_range / 2 ** constants.dac_bits
+                          if constants.dac_bits > 0 else 0.0)
+        self.half_play = constants.hysteresis * self.command_range   # half of 2 umax * h
+        self.rng = np.random.default_rng([int(seed), 11])
+        self.spool_command = 0.0
+
+    @property
+    def active(self) -> bool:
+        c = self.constants
+        return bool(c.hysteresis or c.dac_bits or c.electrical_noise_std or c.output_latency)
+
+    def reset(self, spool_command: float = 0.0) -> None:
+        """Start with the play element at ``spool_command`` (the valve's holding command)."""
+        self.spool_command = float(spool_command)
+
+    def apply(self, u: float) -> float:
+        """The spool command for the controller's ``u`` this period."""
+        c = self.constants
+        if self.step_size > 0.0:
+            u = round(u / self.step_size) * self.step_size
+        if c.electrical_noise_std > 0.0:
+            u += c.electrical_noise_std * float(self.rng.standard_normal())
+        lim = self.command_range
+        u = -lim if u < -lim else (lim if u > lim else u)
+        if self.half_play > 0.0:
+            if u > self.spool_command + self.half_play:
+                self.spool_command = u - self.half_play
+            elif u < self.spool_command - self.half_play:
+                self.spool_command = u + self.half_play
+            return self.spool_command
+        self.spool_command = u
+        return u
+
+
 __all__ = ['flow_function', 'edge_flow', 'openings', 'chamber_flow', 'ValveConstants',
-           'ValveTable']
+           'ValveTable', 'CommandChainConstants', 'ValveCommandChain', 'COMMAND_CHAIN_KEYS']
