@@ -146,3 +146,21 @@ def test_nominal_sine_is_tracked_to_a_fraction_of_a_millimetre(family, bound):
     run = r['run']
     assert np.all(np.abs(run['command']) <= 2.5)
     assert np.ptp(run['position']) > 0.13                  # it did move +-70 mm
+
+
+def test_smcn_table_is_built_from_a_fitted_valve():
+    """SMCN's table comes from the valve constants a flow identification fits (the paper's
+    table came from functions fitted to experiments): exact data give the valve back; the
+    packaged file's 3 % calibration error and 2 % scatter leave errors of their size."""
+    from hydro_plants.pneumatic_cylinder.valve import FlowIdentification
+    valve = load_pneumatic_params().valve()
+    exact = FlowIdentification().fit(valve)
+    assert exact.max_conductance == pytest.approx(valve.max_conductance, rel=1e-6)
+    assert exact.underlap == pytest.approx(valve.underlap, rel=1e-4)
+    ctrl = make_controller('smcn', machine=M, control_period=H)
+    fitted = ctrl.model.valve
+    assert fitted != valve
+    assert fitted.max_conductance == pytest.approx(1.03 * valve.max_conductance, rel=0.01)
+    assert fitted.underlap == pytest.approx(valve.underlap, rel=0.1)
+    assert fitted.critical_ratio == pytest.approx(valve.critical_ratio, abs=0.03)
+    assert ctrl.model.table.fa[-1, 0] == pytest.approx(fitted.fa(2.5, ctrl.model.table.pressures[0]))

@@ -164,11 +164,18 @@ class NominalPneumaticModel:
         A :class:`hydro_plants.pneumatic_cylinder.PneumaticParams` (the nominal set).
     command_points, pressure_points:
         Size of the valve table grid.
+    valve:
+        The valve constants the table is built from: ``params.valve()`` when None (an exact
+        table of the nominal valve), else e.g. the constants a flow identification fitted
+        (:class:`hydro_plants.pneumatic_cylinder.valve.FlowIdentification`), as the paper's
+        table was built from functions fitted to experiments (its ref. [8]).
     """
 
-    def __init__(self, params: Any, command_points: int = 101, pressure_points: int = 121):
+    def __init__(self, params: Any, command_points: int = 101, pressure_points: int = 121,
+                 valve: Any = None):
         from hydro_plants.pneumatic_cylinder.valve import ValveTable
         self.params = params
+        self.valve = params.valve() if valve is None else valve
         self.mass = params.moving_mass
         self.viscous = params.viscous_friction * params.friction_scale
         self.area_a = self.area_b = params.area
@@ -178,7 +185,7 @@ class NominalPneumaticModel:
         self.min_length_b = 0.1 * params.dead_length_b
         self.heat_ratio = params.heat_ratio
         self.krt = params.krt
-        self.table = ValveTable.from_valve(params.valve(), command_points, pressure_points)
+        self.table = ValveTable.from_valve(self.valve, command_points, pressure_points)
 
     def lengths(self, y: float) -> tuple[float, float]:
         """(ya0 + y, yb0 - y), floored as in the plant kernel."""
@@ -247,6 +254,7 @@ class NonlinearModelSmc(_PneumaticSmc):
 SECTIONS = ('family', 'machine', 'gains', 'linear_model', 'nominal_model', 'table', 'limits')
 _GAIN_KEYS = ('lam', 'ks', 'phi')
 _LINEAR_KEYS = ('n0', 'd1', 'd2')
+_IDENT_KEYS = ('command_step', 'pressure_levels', 'flow_gain_error', 'flow_noise_std', 'seed')
 
 
 def _number(section: dict, key: str, where: str, errors: list[str], positive: bool = True,
@@ -272,6 +280,10 @@ def _number(section: dict, key: str, where: str, errors: list[str], positive: bo
     elif not positive and x < 0:
         errors.append(f'{where}.{key}: {x} must be >= 0')
     return x
+
+
+def _integer(x: float, default: int) -> int:
+    return int(x) if math.isfinite(x) else default
 
 
 def _mapping(data: dict, name: str, keys: tuple[str, ...], errors: list[str]) -> dict:
@@ -336,13 +348,28 @@ def load_config(family: str, path: Path, overrides: dict[str, Any] | None = None
         if preset is not None and not isinstance(preset, str):
             errors.append('nominal_model.preset: must be a preset name or null')
         cfg['nominal_model'] = {'params_file': resolved, 'preset': preset}
-        tb = _mapping(data, 'table', ('command_points', 'pressure_points'), errors)
+        tb = _mapping(data, 'table', ('command_points', 'pressure_points', 'identification'),
+                      errors)
         cfg['table'] = {}
         for key, default in (('command_points', 101), ('pressure_points', 121)):
             n = _number(tb, key, 'table', errors, default=default)
             if math.isfinite(n) and n < 3:
                 errors.append(f'table.{key}: {n} must be >= 3')
             cfg['table'][key] = int(n) if math.isfinite(n) else default
+        cfg['identification'] = None
+        if tb.get('identification') is not None:
+            ident = _mapping(tb, 'identification', _IDENT_KEYS, errors)
+            where = 'table.identification'
+            cfg['identification'] = {
+                'command_step': _number(ident, 'command_step', where, errors, default=0.25),
+                'pressure_levels': _integer(_number(ident, 'pressure_levels', where, errors,
+                                                    default=7), 7),
+                'flow_gain_error': _number(ident, 'flow_gain_error', where, errors,
+                                           positive=False, default=0.0),
+                'flow_noise_std': _number(ident, 'flow_noise_std', where, errors,
+                                          positive=False, default=0.0),
+                'seed': _integer(_number(ident, 'seed', where, errors, positive=False,
+                                         default=0), 0)}
         if data.get('linear_model'):
             errors.append('linear_model: not used by the smcn family')
     if errors:
@@ -363,8 +390,25 @@ def make(cfg: dict, control_period: float) -> _PneumaticSmc:
         params = load_pneumatic_params(nm['params_file'], preset=nm['preset'])
     except ValueError as exc:
         raise ValueError(f'{cfg["source"]}: nominal_model: {exc}') from None
-    model = NominalPneumaticModel(params, **cfg['table'])
+    valve = None
+    if cfg.get('identification'):
+        valve = fitted_valve(params.valve(), tuple(sorted(cfg['identification'].items())))
+    model = NominalPneumaticModel(params, **cfg['table'], valve=valve)
     return NonlinearModelSmc(gains, model, control_period, limit)
+
+
+_FITTED: dict[tuple, Any] = {}
+
+
+def fitted_valve(valve: Any, identification: tuple) -> Any:
+    """The valve constants the flow identification ``identification`` (sorted (key, value)
+    pairs of :class:`~hydro_plants.pneumatic_cylinder.valve.FlowIdentification`) fits to
+    ``valve``; deterministic, so remembered per process."""
+    from hydro_plants.pneumatic_cylinder.valve import FlowIdentification
+    key = (valve, identification)
+    if key not in _FITTED:
+        _FITTED[key] = FlowIdentification(**dict(identification)).fit(valve)
+    return _FITTED[key]
 
 
 __all__ = ['BackwardDifference', 'SmcGains', 'LinearModelSmc', 'NonlinearModelSmc',

@@ -35,6 +35,7 @@ the identification tools.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -213,6 +214,62 @@ class ValveTable:
         return float(np.interp(target, curve, self.commands))
 
 
+# --- the identification a fitted table comes from -------------------------------------------
+
+@dataclass(frozen=True)
+class FlowIdentification:
+    """A static flow test of the valve and the fit of (B8)-(B9) to it -- how a table like the
+    paper's (its functions fa, fb were fitted to experiments, ref. [8]) acquires its error.
+
+    The mass flow into chamber A's port is measured at commands from -range to +range every
+    ``command_step`` V and at ``pressure_levels`` chamber pressures evenly between 1.3 atm and
+    0.95 ps (held by a downstream throttle), by a flow meter whose reading is off by
+    ``flow_gain_error`` (systematic calibration error, relative) and scatters by
+    ``flow_noise_std`` (relative, one draw per point from ``seed``); chamber B's port is taken as
+    the mirror image, as the fitted functions of a symmetric valve are. Cmax, the underlap xi0
+    and the critical ratio b are then fitted by least squares on errors relative to the reading
+    (plus 1 % of the largest flow, so that the null-region points do not dominate).
+    """
+
+    command_step: float = 0.25
+    pressure_levels: int = 7
+    flow_gain_error: float = 0.0
+    flow_noise_std: float = 0.0
+    seed: int = 0
+
+    def measurements(self, valve: 'ValveConstants') -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u, p, measured fa) of the test, flattened."""
+        n_u = int(round(2 * valve.command_range / self.command_step)) + 1
+        u = np.linspace(-valve.command_range, valve.command_range, n_u)
+        p = np.linspace(1.3 * valve.atmosphere, 0.95 * valve.supply_pressure,
+                        int(self.pressure_levels))
+        uu, pp = (g.ravel() for g in np.meshgrid(u, p, indexing='ij'))
+        true = np.array([valve.fa(a, b) for a, b in zip(uu, pp)])
+        rng = np.random.default_rng([int(self.seed), 13])
+        meas = true * (1.0 + self.flow_gain_error
+                       + self.flow_noise_std * rng.standard_normal(true.shape))
+        return uu, pp, meas
+
+    def fit(self, valve: 'ValveConstants') -> 'ValveConstants':
+        """The valve constants fitted to this test of ``valve`` (Cmax, xi0, b; the rest as
+        ``valve``)."""
+        from scipy.optimize import least_squares
+        uu, pp, meas = self.measurements(valve)
+        scale = np.abs(meas) + 0.01 * np.max(np.abs(meas))
+
+        def model(x):
+            v = dataclasses.replace(valve, max_conductance=valve.max_conductance * math.exp(x[0]),
+                                    underlap=x[1], critical_ratio=x[2])
+            return np.array([v.fa(a, b) for a, b in zip(uu, pp)])
+
+        x0 = np.array([0.0, valve.underlap, valve.critical_ratio])
+        sol = least_squares(lambda x: (model(x) - meas) / scale, x0,
+                            bounds=([-1.0, 1e-4, 0.05], [1.0, 0.3, 0.6]), x_scale=[0.1, 0.01, 0.05])
+        return dataclasses.replace(valve, max_conductance=valve.max_conductance
+                                   * math.exp(sol.x[0]), underlap=float(sol.x[1]),
+                                   critical_ratio=float(sol.x[2]))
+
+
 # --- the rig's command chain: what eqs. (1)-(7) leave out between u and the spool ------------
 
 COMMAND_CHAIN_KEYS = ('hysteresis', 'dac_bits', 'electrical_noise_std', 'output_latency')
@@ -335,4 +392,4 @@ class ValveCommandChain:
 
 
 __all__ = ['flow_function', 'edge_flow', 'openings', 'chamber_flow', 'ValveConstants',
-           'ValveTable', 'CommandChainConstants', 'ValveCommandChain', 'COMMAND_CHAIN_KEYS']
+           'ValveTable', 'FlowIdentification', 'CommandChainConstants', 'ValveCommandChain', 'COMMAND_CHAIN_KEYS']
