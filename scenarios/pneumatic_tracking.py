@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     from hydro_controllers.reference_node import load_trajectory_spec
     from hydro_controllers.trajectories import make_trajectory
     from hydro_plants.paramfile import ParameterError
-    from hydro_plants.machines import command_chain_of_file
+    from hydro_plants.machines import command_chain_of_file, presliding_stiffness_of_file
     from hydro_plants.pneumatic_cylinder import load_pneumatic_params
     named = args.trajectory in pn.TRAJECTORIES
     try:
@@ -85,6 +85,7 @@ def main(argv=None) -> int:
     try:
         base = load_pneumatic_params(args.plant_params or None, preset=args.condition)
         chain = command_chain_of_file(args.plant_params or None)
+        sigma0 = presliding_stiffness_of_file(args.plant_params or None)
     except (ParameterError, ValueError) as exc:
         ap.error(f'--plant-params: {exc}')
     try:
@@ -95,8 +96,8 @@ def main(argv=None) -> int:
     params = base.replace(initial_position=traj.start, test_to_test_std=args.friction_spread)
     (out / 'params').mkdir(parents=True, exist_ok=True)
     pfile = out / 'params' / 'pneumatic_cylinder_plant.yaml'
-    # the model's parameters and the rig's valve command chain of the same file
-    pfile.write_text(yaml.safe_dump(pn.case_params_file_dict(params, chain), sort_keys=False))
+    # the model's parameters, the rig's valve command chain and pre-sliding of the same file
+    pfile.write_text(yaml.safe_dump(pn.case_params_file_dict(params, chain, sigma0), sort_keys=False))
     run_args = argparse.Namespace(
         mode=args.mode, rate=args.rate,
         duration=traj.duration if args.duration is None else args.duration, seed=args.seed,

@@ -121,3 +121,24 @@ def test_valve_command_chain_play_rounding_and_latency():
     rise = [a.true_state()['chamber_a_pressure'] - prompt.model.equilibrium(0.0)[0, 2]
             for a in (late, prompt)]
     assert 0.3 * rise[1] < rise[0] < 0.7 * rise[1]
+
+
+def test_presliding_deflects_the_payload_the_encoder_reads():
+    """Pre-sliding: a stuck slide pushed by 60 N (below the 83 N break-away) reads
+    60 N / sigma0 further on; off (0) it reads the rigid stick of eq. (6)."""
+    from hydro_plants.machines import PneumaticAdapter, presliding_stiffness_of_file
+    from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants
+    sigma0 = presliding_stiffness_of_file(None)
+    assert sigma0 == pytest.approx(83.0 / 20e-6, rel=0.01)     # 20 um at break-away
+    quiet = CommandChainConstants()
+    soft = PneumaticAdapter(None, None, 2e-3, seed=0, load='constant:torque=60',
+                            command_chain=quiet, sensor_noise=False)
+    rigid = PneumaticAdapter(None, None, 2e-3, seed=0, load='constant:torque=60',
+                             command_chain=quiet, sensor_noise=False, presliding_stiffness=0.0)
+    for i in range(50):
+        for a in (soft, rigid):
+            a.step(i * 2e-3, [0.0])
+    assert soft.true_state()['position'] == rigid.true_state()['position'] == 0.0   # stuck
+    assert rigid.measure(0).position[0] == 0.0
+    assert soft.payload_offset(0.1) == pytest.approx(60.0 / sigma0, rel=1e-6)
+    assert soft.measure(int(0.1e9)).position[0] == pytest.approx(1e-5)   # 14.5 um -> 1 count

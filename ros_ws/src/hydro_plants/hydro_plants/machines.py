@@ -70,6 +70,15 @@ class PneumaticAdapter:
     electrical noise, spool hysteresis, output latency) of the parameter file's
     ``valve_command`` section -- of ``params_file`` (the packaged file when empty), or
     ``command_chain`` when given -- before the model integrates it.
+
+    Pre-sliding (``friction.presliding_stiffness`` of the same file, or
+    ``presliding_stiffness``; 0 = off): eq. (6) makes a stuck slide rigid, but the seals and
+    the guide of a real slide deflect elastically under the friction force before they break
+    away (Dahl; the bristle deflection of the LuGre model, steady state). The encoder reads the
+    payload, displaced from the friction contact the model integrates by
+    z = (Fr - Cvf y') / sigma0 (Fr of eq. (6): the holding force when stuck, Fcf sgn y' +
+    Cvf y' when sliding; the viscous part is lubricant shear, not deflection). Quasi-static:
+    the deflection's own dynamics (sigma0 on M, above 100 Hz) and energy are neglected.
     """
 
     machine = 'pneumatic_cylinder'
@@ -77,7 +86,8 @@ class PneumaticAdapter:
 
     def __init__(self, params_file: str | None, preset: str | None, control_period: float,
                  seed: int, load: Any = None, sensor_noise: bool = True, params: Any = None,
-                 command_chain: CommandChainConstants | None = None):
+                 command_chain: CommandChainConstants | None = None,
+                 presliding_stiffness: float | None = None):
         self.interface: MachineInterface = machine_interface(self.machine)
         base = params if params is not None else load_pneumatic_params(params_file or None,
                                                                        preset or None)
@@ -89,6 +99,9 @@ class PneumaticAdapter:
         self.load = make_load(load)
         if command_chain is None:
             command_chain = command_chain_of_file(params_file or None)
+        if presliding_stiffness is None:
+            presliding_stiffness = presliding_stiffness_of_file(params_file or None)
+        self.presliding_stiffness = float(presliding_stiffness)
         self.chain = ValveCommandChain(command_chain, umax, seed=seed)
         self.model.reset()
         self._restart_chain()
@@ -102,8 +115,23 @@ class PneumaticAdapter:
         self.model.reset(position)
         self._restart_chain()
 
+    def payload_offset(self, t: float) -> float:
+        """Pre-sliding deflection z (m) of the payload from the friction contact, now."""
+        if self.presliding_stiffness <= 0.0:
+            return 0.0
+        from hydro_plants.pneumatic_cylinder import kernels as k
+        s = self.model.states[0]
+        p = self.model.vector[0]
+        f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
+        fr = k.friction_force(s[1], k.piston_force(s, f, p), p)
+        return (fr - p[k.CVF] * s[1]) / self.presliding_stiffness
+
     def measure(self, stamp_ns: int) -> Measurement:
-        y, pressures = self.sensors.measure(self.model.states[0])
+        state = self.model.states[0]
+        if self.presliding_stiffness > 0.0:
+            state = state.copy()
+            state[0] += self.payload_offset(stamp_ns / 1e9)
+        y, pressures = self.sensors.measure(state)
         return Measurement(stamp_ns=stamp_ns, position=[y], velocity=[],
                            effort=[self.model.piston_force()], pressures=pressures)
 
@@ -141,6 +169,21 @@ def command_chain_of_file(params_file: str | None) -> CommandChainConstants:
     None); a file without the section has the chain off."""
     path = packaged_params('pneumatic_cylinder') if not params_file else params_file
     return CommandChainConstants.from_dict(load_yaml(path).get('valve_command'), str(path))
+
+
+def presliding_stiffness_of_file(params_file: str | None) -> float:
+    """``friction.presliding_stiffness`` (N/m) of a pneumatic parameter file (the packaged
+    file when None); 0 when absent (rigid stick, eq. (6) as printed)."""
+    path = packaged_params('pneumatic_cylinder') if not params_file else params_file
+    value = (load_yaml(path).get('friction') or {}).get('presliding_stiffness', 0.0)
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = float('nan')
+    if not (x >= 0.0 and x < float('inf')):
+        raise ValueError(f'{path}: friction.presliding_stiffness: {value!r} must be a finite '
+                         'number >= 0')
+    return x
 
 
 ADAPTERS = {'forestry_crane': CraneAdapter, 'pneumatic_cylinder': PneumaticAdapter}

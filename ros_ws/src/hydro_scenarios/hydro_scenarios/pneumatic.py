@@ -156,6 +156,13 @@ def case_params(case: Case, base: Any = None, test_to_test_std: float = TEST_TO_
         initial_position=start, test_to_test_std=test_to_test_std)
 
 
+def case_presliding_stiffness(value: float | None = None) -> float:
+    """The slide's pre-sliding stiffness of a case (N/m): the packaged parameter file's
+    ``friction.presliding_stiffness`` unless ``value`` is given."""
+    from hydro_plants.machines import presliding_stiffness_of_file
+    return presliding_stiffness_of_file(None) if value is None else float(value)
+
+
 def case_command_chain(chain: Any = None):
     """The rig's valve command chain of a case (DAC, electrical noise, spool hysteresis,
     output latency): the packaged parameter file's ``valve_command`` section unless
@@ -165,11 +172,12 @@ def case_command_chain(chain: Any = None):
     return command_chain_of_file(None) if chain is None else chain
 
 
-def case_params_file_dict(params: Any, chain: Any) -> dict[str, Any]:
+def case_params_file_dict(params: Any, chain: Any, presliding_stiffness: float) -> dict[str, Any]:
     """The parameter-file form of a case's plant (what the plant node loads): the model's
-    parameters and the command chain's section."""
+    parameters, the command chain's section and the pre-sliding stiffness."""
     data = params.to_dict()
     data['valve_command'] = chain.to_dict()
+    data['friction']['presliding_stiffness'] = float(presliding_stiffness)
     return data
 
 
@@ -213,7 +221,8 @@ def run_case_inprocess(case: Case, seed: int, base: Any = None, rate: float = RA
     params = case_params(case, base, test_to_test_std)
     traj = make_trajectory(trajectory_spec(case.trajectory))
     adapter = PneumaticAdapter(None, None, 1.0 / rate, seed=seed, params=params,
-                               command_chain=case_command_chain())
+                               command_chain=case_command_chain(),
+                               presliding_stiffness=case_presliding_stiffness())
     ctrl = make_controller(case.controller, machine=MACHINE, control_period=1.0 / rate)
     run = run_lockstep(adapter, ctrl, traj, traj.duration if duration is None else duration,
                        rate)
@@ -237,8 +246,8 @@ def run_case_graph(case: Case, seed: int, out: Path, base: Any = None, rate: flo
     (out / 'params').mkdir(parents=True, exist_ok=True)
     params = case_params(case, base, test_to_test_std)
     pfile = out / 'params' / 'pneumatic_cylinder_case.yaml'
-    pfile.write_text(yaml.safe_dump(case_params_file_dict(params, case_command_chain()),
-                                    sort_keys=False))
+    pfile.write_text(yaml.safe_dump(case_params_file_dict(
+        params, case_command_chain(), case_presliding_stiffness()), sort_keys=False))
     spec = trajectory_spec(case.trajectory)
     traj = make_trajectory(spec)
     args = SimpleNamespace(mode='lockstep', rate=rate,
@@ -546,7 +555,7 @@ def render_markdown(tables: dict[str, list[dict[str, Any]]], claims: list[dict[s
 
 
 __all__ = ['Case', 'all_cases', 'trajectory_spec', 'evaluation_window', 'case_params',
-           'case_command_chain', 'case_params_file_dict',
+           'case_command_chain', 'case_presliding_stiffness', 'case_params_file_dict',
            'case_metrics', 'run_case_inprocess', 'run_case_graph', 'run_matrix', 'summarise',
            'evaluate_claims', 'render_markdown', 'TABLE_IDS', 'TRAJECTORIES', 'CONTROLLERS',
            'MACHINE', 'RATE', 'TEST_TO_TEST_STD']

@@ -83,6 +83,14 @@ friction:
   coulomb: 34.0           # N, Fcf [S]
   viscous: 78.0           # N s/m, Cvf [S]
   stick_velocity: 1.0e-4  # m/s, Karnopp band: |y'| below counts as rest [A]
+  # Pre-sliding: eq. (6) makes a stuck slide rigid, but the elastomer piston and band seals
+  # of the rodless cylinder and the slide's guide deflect elastically under the friction
+  # force before gross sliding (Dahl; LuGre's bristles). The encoder reads the payload,
+  # displaced by (Fr - Cvf y') / sigma0 from the friction contact (hydro_plants.machines,
+  # quasi-static). sigma0 = Fsf / 20 um: a break-away displacement of 20 um, two encoder
+  # counts [A: elastomer-sealed cylinders show pre-sliding displacements of some 10 to 100 um,
+  # hard rolling guides a few um; the paper gives none]. 0 = rigid stick.
+  presliding_stiffness: 4.15e6   # N/m, sigma0
   # The paper found the linear slide's friction lower when vertical (Sect. V-B), enough to
   # outweigh gravity (its 0.5 Hz sine RMSE fell 18 % / 8 %), but gives no number: all three
   # terms are scaled by this factor in the vertical orientation, a moderate 20 % drop [A].
