@@ -140,5 +140,5 @@ def test_presliding_deflects_the_payload_the_encoder_reads():
             a.step(i * 2e-3, [0.0])
     assert soft.true_state()['position'] == rigid.true_state()['position'] == 0.0   # stuck
     assert rigid.measure(0).position[0] == 0.0
-    assert soft.payload_offset(0.1) == pytest.approx(60.0 / sigma0, rel=1e-6)
+    assert soft.payload_offset(0.1) == pytest.approx(60.0 / sigma0, abs=1e-9)
     assert soft.measure(int(0.1e9)).position[0] == pytest.approx(1e-5)   # 14.5 um -> 1 count

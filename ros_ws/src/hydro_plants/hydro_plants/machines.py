@@ -124,7 +124,9 @@ class PneumaticAdapter:
         p = self.model.vector[0]
         f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
         fr = k.friction_force(s[1], k.piston_force(s, f, p), p)
-        return (fr - p[k.CVF] * s[1]) / self.presliding_stiffness
+        # to whole nanometres: drops the rounding residue of a balanced force (1e-14 N at the
+        # valve-held rest), which would otherwise flip the encoder's floor at a count edge
+        return round((fr - p[k.CVF] * s[1]) / self.presliding_stiffness, 9)
 
     def measure(self, stamp_ns: int) -> Measurement:
         state = self.model.states[0]
