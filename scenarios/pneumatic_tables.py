@@ -172,11 +172,14 @@ MODEL_NOTE = (
     'first-order spool lag, stick-slip / Coulomb / viscous friction 83 N / 34 N / 78 N s/m '
     'with a 1e-4 m/s Karnopp band, friction x 0.8 when vertical [A], a 5 % test-to-test '
     'friction spread [A], M = payload + 0.7 kg [A], 0.01 mm encoder, 1 kPa pressure noise [A]. '
-    'SMCN\'s valve table is built from the same valve functions, so unlike the rig\'s fitted '
-    'table it is exact; the simulated rig has no valve hysteresis, supply ripple, slide '
-    'compliance or electrical noise, which is why most simulated RMSEs fall below the '
-    'published ones: here the error is concentrated in the stick-slip jumps at reversals '
-    'and in dwells, where the slide hunts in a stick-slip limit cycle.')
+    'Rig effects outside eqs. (1)-(7), from the parameter files: the valve command chain '
+    '(12-bit D/A, 1 mV electrical noise, a 0.4 % spool hysteresis, 0.1 ms output latency) '
+    'and pre-sliding of the slide (20 um at break-away) in the plant; SMCN\'s valve table '
+    'built from a fitted valve (an emulated flow test with a 3 % calibration error and 2 % '
+    'scatter). The simulated error is concentrated in the reversals and the moves; with this '
+    'valve SMCN drives the open valve about twice as hard as SMCL (its table follows the '
+    'open-edge gain, SMCL\'s n0 the underlapped null\'s, twice as large), the opposite of '
+    'what the paper\'s payload results imply for its rig.')
 
 
 if __name__ == '__main__':

@@ -154,6 +154,9 @@ class LinearModelSmc(_PneumaticSmc):
                 - lam * lam * (v - vd)) / self.n0                             # (10)
 
 
+_TABLES: dict[tuple, Any] = {}
+
+
 class NominalPneumaticModel:
     """The model terms SMCN uses, on its nominal parameters: M, Cvf, areas, ya0, yb0, k R T
     and the offline valve table of (1)-(2).
@@ -185,7 +188,10 @@ class NominalPneumaticModel:
         self.min_length_b = 0.1 * params.dead_length_b
         self.heat_ratio = params.heat_ratio
         self.krt = params.krt
-        self.table = ValveTable.from_valve(self.valve, command_points, pressure_points)
+        key = (self.valve, int(command_points), int(pressure_points))
+        if key not in _TABLES:    # offline and deterministic: built once per process
+            _TABLES[key] = ValveTable.from_valve(self.valve, command_points, pressure_points)
+        self.table = _TABLES[key]
 
     def lengths(self, y: float) -> tuple[float, float]:
         """(ya0 + y, yb0 - y), floored as in the plant kernel."""

@@ -15,6 +15,7 @@ from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
 from hydro_plants.loads import make_load
 from hydro_plants.paramfile import load_yaml, packaged_params
 from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
+from hydro_plants.pneumatic_cylinder import kernels as _kernels
 from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
 from hydro_plants.sensors import CraneSensors, PneumaticSensors
 
@@ -119,14 +120,14 @@ class PneumaticAdapter:
         """Pre-sliding deflection z (m) of the payload from the friction contact, now."""
         if self.presliding_stiffness <= 0.0:
             return 0.0
-        from hydro_plants.pneumatic_cylinder import kernels as k
         s = self.model.states[0]
         p = self.model.vector[0]
         f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        fr = k.friction_force(s[1], k.piston_force(s, f, p), p)
+        v = float(s[1])
+        fr = float(_kernels.friction_force(v, _kernels.piston_force(s, f, p), p))
         # to whole nanometres: drops the rounding residue of a balanced force (1e-14 N at the
         # valve-held rest), which would otherwise flip the encoder's floor at a count edge
-        return round((fr - p[k.CVF] * s[1]) / self.presliding_stiffness, 9)
+        return round((fr - float(p[_kernels.CVF]) * v) / self.presliding_stiffness, 9)
 
     def measure(self, stamp_ns: int) -> Measurement:
         state = self.model.states[0]

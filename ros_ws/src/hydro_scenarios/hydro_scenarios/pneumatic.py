@@ -159,8 +159,7 @@ def case_params(case: Case, base: Any = None, test_to_test_std: float = TEST_TO_
 def case_presliding_stiffness(value: float | None = None) -> float:
     """The slide's pre-sliding stiffness of a case (N/m): the packaged parameter file's
     ``friction.presliding_stiffness`` unless ``value`` is given."""
-    from hydro_plants.machines import presliding_stiffness_of_file
-    return presliding_stiffness_of_file(None) if value is None else float(value)
+    return _packaged_rig()[1] if value is None else float(value)
 
 
 def case_command_chain(chain: Any = None):
@@ -168,8 +167,18 @@ def case_command_chain(chain: Any = None):
     output latency): the packaged parameter file's ``valve_command`` section unless
     ``chain`` (a :class:`~hydro_plants.pneumatic_cylinder.valve.CommandChainConstants`) is
     given."""
-    from hydro_plants.machines import command_chain_of_file
-    return command_chain_of_file(None) if chain is None else chain
+    return _packaged_rig()[0] if chain is None else chain
+
+
+_RIG: list = []
+
+
+def _packaged_rig() -> tuple[Any, float]:
+    """(command chain, pre-sliding stiffness) of the packaged plant file, read once."""
+    if not _RIG:
+        from hydro_plants.machines import command_chain_of_file, presliding_stiffness_of_file
+        _RIG.append((command_chain_of_file(None), presliding_stiffness_of_file(None)))
+    return _RIG[0]
 
 
 def case_params_file_dict(params: Any, chain: Any, presliding_stiffness: float) -> dict[str, Any]:
@@ -368,13 +377,19 @@ def evaluate_claims(tables: dict[str, list[dict[str, Any]]]) -> list[dict[str, A
             f"{_pct(ch[('h', 'smcl')])}, SMCN {_pct(ch[('h', 'smcn')])}; vertical SMCL "
             f"{_pct(ch[('v', 'smcl')])}, SMCN {_pct(ch[('v', 'smcn')])}. "
             + ('' if held else
-               'In eqs. (1)-(7) the payload only adds inertia, and at these speeds M y\'\' '
-               '(< 10 N) is small against the 34-83 N friction, so an 86 % heavier payload '
-               'changes neither law much; the rig\'s large SMCN degradation needs an effect '
-               'outside the model -- most likely the error of SMCN\'s fitted valve table at the '
-               'pressures a heavier payload works at (the paper\'s own valve functions, ref. '
-               '[8], are replaced here by an exact ISO 6358 table, so SMCN\'s table is perfect) '
-               'or payload-dependent slide friction.'), issue=True)
+               'In eqs. (1)-(7) the payload only adds inertia (M y\'\' < 10 N here against '
+               '34-83 N of friction) and scales both laws\' loop gain alike (r = 6.5 kg / M in '
+               '(10) and (22)); which law suffers from a lower gain is set by how hard each '
+               'drives the valve in motion. With this reconstructed valve (an underlapped '
+               'centre whose null flow gain, the one n0 = 926.8 matches, is twice the gain of '
+               'one open edge) SMCN\'s table inversion drives the valve about twice as hard '
+               'as SMCL\'s fixed n0 once the spool is past the underlap, so SMCN is the '
+               'stiffer law, and a heavier slide (a lower gain for both) does not hurt it '
+               'more than SMCL. The rig\'s pattern '
+               '(SMCL robust to a heavy, SMCN to a light payload) says its SMCL was the '
+               'higher-gain law: a valve centre characteristic the paper\'s own flow '
+               'functions (ref. [8]) would show. The fitted-table error of SMCN (a 3 % '
+               'calibration error) is far too small to reverse it.'), issue=True)
     if {'I', 'III', 'IV', 'VI'} <= have:
         ch = {(o, c): _change(tables, l, n, c) for l, n, o in (('III', 'I', 'h'), ('VI', 'IV', 'v'))
               for c in CONTROLLERS}
@@ -389,10 +404,12 @@ def evaluate_claims(tables: dict[str, list[dict[str, Any]]]) -> list[dict[str, A
             + ('SMCL\'s fixed n0 (designed for 6.5 kg) is 2.5x too low for the 2.6 kg '
                'slide, so its equivalent control overdrives the valve; SMCN\'s H and U terms '
                'scale with the measured pressures.' if held else
-               'A lighter slide raises both laws\' effective loop gain by the same 2.5x (the '
-               'mass multiplies the same feedback terms in (10) and (22)), and the stick-slip '
-               'jumps of the light slide hurt both; the rig\'s asymmetry is not produced by '
-               'eqs. (1)-(7) with an exact valve table.'), issue=True)
+               'A lighter slide raises both laws\' loop gain by the same 2.5x; with this '
+               'valve SMCN is already the higher-gain law (its table inversion drives the '
+               'open valve about twice as hard as SMCL\'s n0, see the 10.8 kg claim), so it '
+               'is SMCN that reaches the limit of the sampled loop (two-sample '
+               'backward-difference acceleration, 120 Hz spool, 0.1 ms output latency): its '
+               'command chatters rail to rail and the slide hunts. On the rig it was SMCL.'), issue=True)
     if {'I', 'IV'} <= have:
         c = {ctrl: _change(tables, 'IV', 'I', ctrl, key='sim_mean_mm') for ctrl in CONTROLLERS}
         cyc = {ctrl: rows('IV', 'cycloidal')[('cycloidal', ctrl)]['sim_mean_mm']
@@ -406,12 +423,13 @@ def evaluate_claims(tables: dict[str, list[dict[str, Any]]]) -> list[dict[str, A
             f"simulated vertical vs horizontal cycloidal: SMCL {_pct(cyc['smcl'])}, SMCN "
             f"{_pct(cyc['smcn'])}. "
             + ('' if held else
-               ('SMCN\'s part is reproduced (it works at the asymmetric chamber pressures that '
-                'hold the load, where its dwells hunt more), SMCL\'s is not: '
-                if cyc['smcn'] > 0 else '')
-               + 'the lower vertical friction (friction.vertical_scale, an assumed 0.8) and '
-               'the constant gravity load change the stick-slip at the dwells differently from '
-               'the rig, whose friction drop is unknown.'),
+               ('SMCN\'s part is reproduced, SMCL\'s is not: ' if cyc['smcn'] > 0 else
+                'SMCL\'s part is reproduced, SMCN\'s is not: ' if cyc['smcl'] < 0 else '')
+               + 'the paper explains the anomaly by the slide\'s friction dropping when '
+               'vertical, by an amount it does not give; here all three friction terms are '
+               'scaled by an assumed 0.8 (friction.vertical_scale), and the laws\' '
+               'sensitivity to friction on the cycloidal moves follows from their loop gains '
+               '(see the payload claims), not from the rig\'s.'),
             issue=True)
     cyc_rows = [r for t in tables.values() for r in t if r['trajectory'] == 'cycloidal']
     if cyc_rows:
@@ -425,10 +443,17 @@ def evaluate_claims(tables: dict[str, list[dict[str, Any]]]) -> list[dict[str, A
             f'at every dwell end in every repetition; worst |SSE| {worst:.3f} mm. '
             + ('The switching term keeps pushing until the stuck slide is within a count.'
                if held else
-               'Where it fails, the slide sticks (|Fp| < Fsf) a few counts away and the '
-               'boundary-layer switching term ks sat(S/phi), about lambda^2 e / phi * ks = '
-               '0.9 V per mm, no longer breaks it free within the dwell; on the rig the chatter '
-               'dithers it free.'), issue=True)
+               'Worst |SSE| per payload: ' + ', '.join(
+                   f'{kg:g} kg {max(r["sim_max_abs_sse_mm"] for r in cyc_rows if r["payload_kg"] == kg):.3f} mm'
+                   for kg in sorted({r['payload_kg'] for r in cyc_rows}))
+               + '. With pre-sliding (the seals deflect up to 20 um before they break away) '
+               'the nominal and heavy slides mostly stop a few counts from the target '
+               'instead of hunting, but the boundary-layer switching term, lambda^2 e ks / '
+               'phi = 0.009 V per count, builds too little force to close the last counts '
+               'within the 2 s dwell; the light slide\'s higher loop gain makes it hunt '
+               'through break-away and slip. The rig\'s chatter dithered the slide (the '
+               'paper says so); chatter at rest needs noise the simulation does not have in '
+               'that amount (a stuck slide gives a constant encoder reading).'), issue=True)
     if len(have) == len(TABLE_IDS):
         avg = {c: float(np.mean([r['sim_mean_mm'] for t in tables.values() for r in t
                                  if r['controller'] == c])) for c in CONTROLLERS}
