@@ -19,7 +19,11 @@ valve's +-2.5 V. They differ in the equivalent control:
   U(u_eq, y, pa, pb) = U_hat, U = k R T fa(u, pa) / (ya0 + y) - k R T fb(u, pb) / (yb0 - y)
   (19) [B16], by linear interpolation in a lookup table of the valve flow functions built
   offline (:class:`hydro_plants.pneumatic_cylinder.valve.ValveTable`) from the controller's
-  own nominal parameter file (5.8 kg, horizontal), never the plant's true parameters.
+  own nominal parameter file (5.8 kg, horizontal), never the plant's true parameters; as on
+  the rig, whose table came from valve functions fitted to experiments (the paper's ref. [8]),
+  the table is built from the valve constants an emulated flow identification fits
+  (``table.identification`` of the parameter file;
+  :class:`hydro_plants.pneumatic_cylinder.valve.FlowIdentification`).
 
 Velocity and acceleration come from backward differences of the encoder position, as on the
 rig (Sect. II): y'_k = (y_k - y_k-1) / h, y''_k = (y'_k - y'_k-1) / h. Both laws were tuned for

@@ -29,6 +29,16 @@ holds fa and fb on a (u, p) grid, interpolates them linearly and inverts U(u, y,
 paper's eq. (19) for u -- the offline lookup table of the paper's SMCN (Sect. IV-B). It is built
 from these functions (or from measured flows) once, offline.
 
+The paper's table was built from *fitted* functions, so it carries the fit's error;
+:class:`FlowIdentification` emulates that identification (a static flow test with a flow
+meter's calibration error and scatter, then a least-squares fit of (B8)-(B9)) and returns the
+fitted constants SMCN's table is built from.
+
+:class:`ValveCommandChain` is the rig between the controller's u and the spool that eqs.
+(1)-(2) leave out (Sect. III neglects the spool): the D/A's resolution, electrical noise at
+the valve input and the spool's hysteresis; the plant adapter applies it, and the output
+latency, before the kernels integrate the period.
+
 The scalar functions are numba-compiled (``NUMBA_DISABLE_JIT=1`` runs them as plain Python)
 and are the single implementation used by the plant kernels, the linearisation, the table and
 the identification tools.
