@@ -448,9 +448,11 @@ def evaluate_claims(tables: dict[str, list[dict[str, Any]]]) -> list[dict[str, A
                    for kg in sorted({r['payload_kg'] for r in cyc_rows}))
                + '. With pre-sliding (the seals deflect up to 20 um before they break away) '
                'the nominal and heavy slides mostly stop a few counts from the target '
-               'instead of hunting, but the boundary-layer switching term, lambda^2 e ks / '
-               'phi = 0.009 V per count, builds too little force to close the last counts '
-               'within the 2 s dwell; the light slide\'s higher loop gain makes it hunt '
+               'instead of hunting, but at rest the loop closes the last counts slowly: the '
+               'switching term gives ks lambda^2 e / phi = 0.009 V per count, and the '
+               'blocked chambers answer a small valve offset with a time constant of about '
+               '1.2 s (A (ya0 + y) / (k R T cp) at the null, cp the leakage flow\'s pressure '
+               'gain), against 2 s dwells; the light slide\'s higher loop gain makes it hunt '
                'through break-away and slip. The rig\'s chatter dithered the slide (the '
                'paper says so); chatter at rest needs noise the simulation does not have in '
                'that amount (a stuck slide gives a constant encoder reading).'), issue=True)
