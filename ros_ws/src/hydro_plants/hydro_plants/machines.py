@@ -6,6 +6,7 @@ adapters; adding a machine means adding an adapter here.
 """
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from hydro_msgs_py.domain import Measurement
@@ -103,6 +104,9 @@ class PneumaticAdapter:
         if presliding_stiffness is None:
             presliding_stiffness = presliding_stiffness_of_file(params_file or None)
         self.presliding_stiffness = float(presliding_stiffness)
+        vec = self.model.vector[0]
+        self._vstick, self._fsf = float(vec[_kernels.VSTICK]), float(vec[_kernels.FSF])
+        self._fcf, self._cvf = float(vec[_kernels.FCF]), float(vec[_kernels.CVF])
         self.chain = ValveCommandChain(command_chain, umax, seed=seed)
         self.model.reset()
         self._restart_chain()
@@ -110,6 +114,13 @@ class PneumaticAdapter:
     def _restart_chain(self) -> None:
         self.chain.reset(float(self.model.states[0][4]))   # the spool's holding command
         self._spool_command = self.chain.spool_command
+        self._states = self.model.states
+        self._state, self._vector = self.model.states[0], self.model.vector[0]
+        h, n = self.model.control_period, self.model.substeps
+        tau = min(self.chain.constants.output_latency, h)
+        # the period split at the output latency, substeps as step_one would take them
+        self._split = ((tau, max(1, int(math.ceil(n * tau / h)))),
+                       (h - tau, max(1, int(math.ceil(n * (h - tau) / h)))))
 
     def reset(self, position: float) -> None:
         """At rest at ``position`` (m), held by the valve (in-process runs start here)."""
@@ -122,12 +133,17 @@ class PneumaticAdapter:
             return 0.0
         s = self.model.states[0]
         p = self.model.vector[0]
-        f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
         v = float(s[1])
-        fr = float(_kernels.friction_force(v, _kernels.piston_force(s, f, p), p))
+        if abs(v) >= self._vstick:      # sliding: Fr - Cvf y' = Fcf sgn y' (eq. (6))
+            z = (self._fcf if v > 0.0 else -self._fcf) / self.presliding_stiffness
+        else:                           # stuck: the holding force, at most Fsf
+            f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
+            fp = float(_kernels.piston_force(s, f, p))
+            fr = fp if abs(fp) <= self._fsf else (self._fsf if fp > 0.0 else -self._fsf)
+            z = (fr - self._cvf * v) / self.presliding_stiffness
         # to whole nanometres: drops the rounding residue of a balanced force (1e-14 N at the
         # valve-held rest), which would otherwise flip the encoder's floor at a count edge
-        return round((fr - float(p[_kernels.CVF]) * v) / self.presliding_stiffness, 9)
+        return round(z, 9)
 
     def measure(self, stamp_ns: int) -> Measurement:
         state = self.model.states[0]
@@ -137,6 +153,16 @@ class PneumaticAdapter:
         y, pressures = self.sensors.measure(state)
         return Measurement(stamp_ns=stamp_ns, position=[y], velocity=[],
                            effort=[self.model.piston_force()], pressures=pressures)
+
+    def _integrate(self, u: float, f: float, dt: float, nsub: int = 0) -> None:
+        """The model's step_one for a part of a period (u already clipped by the chain)."""
+        m = self.model
+        if nsub <= 0:
+            nsub = max(1, int(math.ceil(m.substeps * dt / m.control_period)))
+        if m.states is not self._states:        # the model was reset behind our back
+            self._states, self._state = m.states, m.states[0]
+        _kernels.rk4_period(self._state, u, f, self._vector, dt, nsub)
+        m.time += dt
 
     def step(self, t: float, command: list[float], elapsed: float | None = None) -> None:
         """Integrate one period (``elapsed`` s of wall time in realtime, else the period)."""
@@ -148,11 +174,14 @@ class PneumaticAdapter:
         latency = self.chain.constants.output_latency
         if latency > 0.0:
             # the previous command stays on the valve until the new one is output
-            dt = self.model.control_period if elapsed is None else elapsed
-            tau = min(latency, dt)
-            self.model.step_one(self._spool_command, f, tau)
-            if dt - tau > 0.0:
-                self.model.step_one(u, f, dt - tau)
+            if elapsed is None:
+                (tau, n1), (rest, n2) = self._split
+            else:
+                tau = min(latency, elapsed)
+                rest, n1, n2 = elapsed - tau, 0, 0
+            self._integrate(self._spool_command, f, tau, n1)
+            if rest > 0.0:
+                self._integrate(u, f, rest, n2)
         else:
             self.model.step_one(u, f, elapsed)
         self._spool_command = u

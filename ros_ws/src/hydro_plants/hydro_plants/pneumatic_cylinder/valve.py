@@ -371,6 +371,8 @@ class ValveCommandChain:
                           if constants.dac_bits > 0 else 0.0)
         self.half_play = constants.hysteresis * self.command_range   # half of 2 umax * h
         self.rng = np.random.default_rng([int(seed), 11])
+        self._noise: list[float] = []
+        self._noise_i = 0
         self.spool_command = 0.0
 
     @property
@@ -388,7 +390,11 @@ class ValveCommandChain:
         if self.step_size > 0.0:
             u = round(u / self.step_size) * self.step_size
         if c.electrical_noise_std > 0.0:
-            u += c.electrical_noise_std * float(self.rng.standard_normal())
+            if self._noise_i >= len(self._noise):      # drawn in blocks (same sequence)
+                self._noise = self.rng.standard_normal(4096).tolist()
+                self._noise_i = 0
+            u += c.electrical_noise_std * self._noise[self._noise_i]
+            self._noise_i += 1
         lim = self.command_range
         u = -lim if u < -lim else (lim if u > lim else u)
         if self.half_play > 0.0:
