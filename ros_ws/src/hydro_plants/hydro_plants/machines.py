@@ -146,11 +146,8 @@ class PneumaticAdapter:
         return round(z, 9)
 
     def measure(self, stamp_ns: int) -> Measurement:
-        state = self.model.states[0]
-        if self.presliding_stiffness > 0.0:
-            state = state.copy()
-            state[0] += self.payload_offset(stamp_ns / 1e9)
-        y, pressures = self.sensors.measure(state)
+        offset = self.payload_offset(stamp_ns / 1e9) if self.presliding_stiffness > 0.0 else 0.0
+        y, pressures = self.sensors.measure(self.model.states[0], offset)
         return Measurement(stamp_ns=stamp_ns, position=[y], velocity=[],
                            effort=[self.model.piston_force()], pressures=pressures)
 

@@ -78,8 +78,10 @@ class PneumaticSensors:
             value = value + self.noise_std * float(self.rng.standard_normal())
         return min(self.hi, max(self.lo, value))
 
-    def measure(self, state) -> tuple[float, dict[str, float]]:
-        """(encoder position m, {'chamber_a', 'chamber_b'} in Pa abs) of one state."""
-        y = quantise(float(state[0]), self.resolution)
+    def measure(self, state, offset: float = 0.0) -> tuple[float, dict[str, float]]:
+        """(encoder position m, {'chamber_a', 'chamber_b'} in Pa abs) of one state; ``offset``
+        (m) is where the encoded payload sits relative to the state's position (the slide's
+        pre-sliding deflection, see :class:`hydro_plants.machines.PneumaticAdapter`)."""
+        y = quantise(float(state[0]) + offset, self.resolution)
         return y, {'chamber_a': self.pressure(float(state[2])),
                    'chamber_b': self.pressure(float(state[3]))}

@@ -144,13 +144,20 @@ def evaluation_window(name: str, t: np.ndarray) -> np.ndarray:
     return t >= 1.0 / f - 1e-9
 
 
+_PACKAGED: list = []
+
+
 def case_params(case: Case, base: Any = None, test_to_test_std: float = TEST_TO_TEST_STD):
     """The plant parameters of a case: the packaged file (or ``base``) in the case's payload
     and orientation, starting at rest at the reference's start, with the repetitions' friction
     spread."""
     from hydro_controllers.trajectories import make_trajectory
     from hydro_plants.pneumatic_cylinder import load_pneumatic_params
-    p = load_pneumatic_params() if base is None else base
+    if base is None:
+        if not _PACKAGED:      # the packaged file, read once (cases take copies)
+            _PACKAGED.append(load_pneumatic_params())
+        base = _PACKAGED[0]
+    p = base
     start = make_trajectory(trajectory_spec(case.trajectory)).start
     return p.with_configuration(payload=case.payload, orientation=case.orientation).replace(
         initial_position=start, test_to_test_std=test_to_test_std)

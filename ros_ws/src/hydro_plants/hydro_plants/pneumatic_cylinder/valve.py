@@ -238,7 +238,8 @@ class FlowIdentification:
     ``flow_noise_std`` (relative, one draw per point from ``seed``); chamber B's port is taken as
     the mirror image, as the fitted functions of a symmetric valve are. Cmax, the underlap xi0
     and the critical ratio b are then fitted by least squares on errors relative to the reading
-    (plus 1 % of the largest flow, so that the null-region points do not dominate).
+    (plus 1 % of the largest flow, so that the null-region points do not dominate),
+    Levenberg-Marquardt.
     """
 
     command_step: float = 0.25
@@ -262,22 +263,49 @@ class FlowIdentification:
 
     def fit(self, valve: 'ValveConstants') -> 'ValveConstants':
         """The valve constants fitted to this test of ``valve`` (Cmax, xi0, b; the rest as
-        ``valve``)."""
-        from scipy.optimize import least_squares
+        ``valve``): Levenberg-Marquardt on the relative errors, started at ``valve``'s own
+        constants (the fit's starting guess; with exact data it returns them)."""
         uu, pp, meas = self.measurements(valve)
         scale = np.abs(meas) + 0.01 * np.max(np.abs(meas))
+        lo, hi = np.array([-1.0, 1e-4, 0.05]), np.array([1.0, 0.3, 0.6])
 
-        def model(x):
-            v = dataclasses.replace(valve, max_conductance=valve.max_conductance * math.exp(x[0]),
-                                    underlap=x[1], critical_ratio=x[2])
-            return np.array([v.fa(a, b) for a, b in zip(uu, pp)])
+        def constants(x):
+            return dataclasses.replace(valve, max_conductance=valve.max_conductance
+                                       * math.exp(x[0]), underlap=float(x[1]),
+                                       critical_ratio=float(x[2]))
 
-        x0 = np.array([0.0, valve.underlap, valve.critical_ratio])
-        sol = least_squares(lambda x: (model(x) - meas) / scale, x0,
-                            bounds=([-1.0, 1e-4, 0.05], [1.0, 0.3, 0.6]), x_scale=[0.1, 0.01, 0.05])
-        return dataclasses.replace(valve, max_conductance=valve.max_conductance
-                                   * math.exp(sol.x[0]), underlap=float(sol.x[1]),
-                                   critical_ratio=float(sol.x[2]))
+        def residual(x):
+            v = constants(x)
+            return np.array([v.fa(a, b) for a, b in zip(uu, pp)]) / scale - meas / scale
+
+        x = np.array([0.0, valve.underlap, valve.critical_ratio])
+        r = residual(x)
+        cost, mu = float(r @ r), 1e-3
+        for _ in range(100):
+            jac = np.empty((len(r), 3))
+            for k in range(3):     # forward differences
+                dx = np.zeros(3)
+                dx[k] = 1e-6
+                jac[:, k] = (residual(x + dx) - r) / 1e-6
+            g = jac.T @ r
+            a = jac.T @ jac
+            improved = False
+            while mu < 1e10:
+                x_new = np.clip(x - np.linalg.solve(a + mu * np.diag(np.diag(a) + 1e-30), g),
+                                lo, hi)
+                r_new = residual(x_new)
+                c_new = float(r_new @ r_new)
+                if c_new < cost:
+                    improved = True
+                    break
+                mu *= 10.0
+            if not improved:
+                break
+            done = cost - c_new <= 1e-12 * max(cost, 1e-30)
+            x, r, cost, mu = x_new, r_new, c_new, max(mu / 10.0, 1e-12)
+            if done:
+                break
+        return constants(x)
 
 
 # --- the rig's command chain: what eqs. (1)-(7) leave out between u and the spool ------------
