@@ -55,6 +55,11 @@ def main(argv=None) -> int:
     ap.add_argument('--friction-spread', type=float, default=0.0,
                     help='relative std of a per-run friction factor drawn from --seed (the '
                          'paper\'s test-to-test variation; default 0)')
+    ap.add_argument('--rig-effects', action='store_true',
+                    help='switch on the rig effects outside eqs. (1)-(7) of the plant file '
+                         '(valve command chain, pre-sliding), as the Tables I-VI scenario '
+                         'does; default: as the file\'s rig_effects says (the packaged file: '
+                         'off, the nominal model)')
     ap.add_argument('--plant-params', default='',
                     help='plant parameter file (default: the packaged pneumatic_cylinder.yaml)')
     ap.add_argument('--load', default='',
@@ -73,7 +78,8 @@ def main(argv=None) -> int:
     from hydro_controllers.reference_node import load_trajectory_spec
     from hydro_controllers.trajectories import make_trajectory
     from hydro_plants.paramfile import ParameterError
-    from hydro_plants.machines import command_chain_of_file, presliding_stiffness_of_file
+    from hydro_plants.machines import (command_chain_of_file, presliding_stiffness_of_file,
+                                       rig_effects_on)
     from hydro_plants.pneumatic_cylinder import load_pneumatic_params
     named = args.trajectory in pn.TRAJECTORIES
     try:
@@ -86,6 +92,7 @@ def main(argv=None) -> int:
         base = load_pneumatic_params(args.plant_params or None, preset=args.condition)
         chain = command_chain_of_file(args.plant_params or None)
         sigma0 = presliding_stiffness_of_file(args.plant_params or None)
+        rig_on = args.rig_effects or rig_effects_on(args.plant_params or None)
     except (ParameterError, ValueError) as exc:
         ap.error(f'--plant-params: {exc}')
     try:
@@ -97,7 +104,8 @@ def main(argv=None) -> int:
     (out / 'params').mkdir(parents=True, exist_ok=True)
     pfile = out / 'params' / 'pneumatic_cylinder_plant.yaml'
     # the model's parameters, the rig's valve command chain and pre-sliding of the same file
-    pfile.write_text(yaml.safe_dump(pn.case_params_file_dict(params, chain, sigma0), sort_keys=False))
+    pfile.write_text(yaml.safe_dump(pn.case_params_file_dict(params, chain, sigma0, rig_on),
+                                    sort_keys=False))
     run_args = argparse.Namespace(
         mode=args.mode, rate=args.rate,
         duration=traj.duration if args.duration is None else args.duration, seed=args.seed,

@@ -97,11 +97,19 @@ def test_scenario_refuses_bad_arguments(tmp_path):
 def test_valve_command_chain_play_rounding_and_latency():
     """The rig's command chain of the packaged file: a 0.4 % play, 12-bit rounding, noise;
     the adapter holds the old command for the output latency."""
-    from hydro_plants.machines import PneumaticAdapter, command_chain_of_file
+    from hydro_plants.machines import PneumaticAdapter, command_chain_of_file, rig_effects_on
     from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
     packaged = command_chain_of_file(None)
     assert packaged.hysteresis == 0.004 and packaged.dac_bits == 12
     assert packaged.electrical_noise_std > 0 and packaged.output_latency > 0
+    # the packaged file is the nominal model: its plant runs without them; the Tables rig
+    # and the graph case's plant file switch them on
+    assert not rig_effects_on(None)
+    assert not PneumaticAdapter(None, None, 2e-3, seed=0).chain.active
+    assert pn.case_command_chain() == packaged
+    case = pn.case_params_file_dict(pn.case_params(pn.Case('I', 'sine_0.5Hz', 'smcn')),
+                                    packaged, pn.case_presliding_stiffness())
+    assert case['rig_effects'] is True and case['valve_command'] == packaged.to_dict()
     play = ValveCommandChain(CommandChainConstants(hysteresis=0.004), 2.5)
     assert play.apply(0.005) == 0.0                       # inside the 0.02 V wide loop
     assert play.apply(0.11) == pytest.approx(0.10)        # dragged along at the half width
@@ -130,9 +138,11 @@ def test_presliding_deflects_the_payload_the_encoder_reads():
     from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants
     sigma0 = presliding_stiffness_of_file(None)
     assert sigma0 == pytest.approx(83.0 / 20e-6, rel=0.01)     # 20 um at break-away
+    assert pn.case_presliding_stiffness() == sigma0             # on in the Tables rig
     quiet = CommandChainConstants()
     soft = PneumaticAdapter(None, None, 2e-3, seed=0, load='constant:torque=60',
-                            command_chain=quiet, sensor_noise=False)
+                            command_chain=quiet, sensor_noise=False,
+                            presliding_stiffness=sigma0)
     rigid = PneumaticAdapter(None, None, 2e-3, seed=0, load='constant:torque=60',
                              command_chain=quiet, sensor_noise=False, presliding_stiffness=0.0)
     for i in range(50):

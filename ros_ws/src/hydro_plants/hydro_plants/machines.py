@@ -67,14 +67,18 @@ class PneumaticAdapter:
     parameter file sets ``friction.test_to_test_std``, the run's friction factor is drawn from
     ``seed`` (one "test" of the paper's repetitions); ``seed`` also seeds the pressure noise.
 
+    Rig effects outside eqs. (1)-(7), applied when the parameter file (``params_file``, the
+    packaged file when empty) sets ``rig_effects: true`` -- the packaged file does not: it is
+    the nominal model the identification tools know, and the Tables I-VI scenario switches
+    them on -- or when given as arguments:
+
     The command passes through the rig's valve command chain
     (:class:`~hydro_plants.pneumatic_cylinder.valve.ValveCommandChain`: DAC rounding,
-    electrical noise, spool hysteresis, output latency) of the parameter file's
-    ``valve_command`` section -- of ``params_file`` (the packaged file when empty), or
-    ``command_chain`` when given -- before the model integrates it.
+    electrical noise, spool hysteresis, output latency) of the file's ``valve_command``
+    section, or ``command_chain``, before the model integrates it.
 
-    Pre-sliding (``friction.presliding_stiffness`` of the same file, or
-    ``presliding_stiffness``; 0 = off): eq. (6) makes a stuck slide rigid, but the seals and
+    Pre-sliding (``friction.presliding_stiffness`` of the file, or ``presliding_stiffness``;
+    0 = off): eq. (6) makes a stuck slide rigid, but the seals and
     the guide of a real slide deflect elastically under the friction force before they break
     away (Dahl; the bristle deflection of the LuGre model, steady state). The encoder reads the
     payload, displaced from the friction contact the model integrates by
@@ -99,10 +103,13 @@ class PneumaticAdapter:
         self.command_range = (-umax, umax)
         self.sensors = PneumaticSensors.from_params(self.params, seed=seed, noise=sensor_noise)
         self.load = make_load(load)
-        if command_chain is None:
-            command_chain = command_chain_of_file(params_file or None)
-        if presliding_stiffness is None:
-            presliding_stiffness = presliding_stiffness_of_file(params_file or None)
+        if command_chain is None or presliding_stiffness is None:
+            on = rig_effects_on(params_file or None)
+            if command_chain is None:
+                command_chain = (command_chain_of_file(params_file or None) if on
+                                 else CommandChainConstants())
+            if presliding_stiffness is None:
+                presliding_stiffness = presliding_stiffness_of_file(params_file or None) if on else 0.0
         self.presliding_stiffness = float(presliding_stiffness)
         vec = self.model.vector[0]
         self._vstick, self._fsf = float(vec[_kernels.VSTICK]), float(vec[_kernels.FSF])
@@ -193,16 +200,27 @@ class PneumaticAdapter:
         return bool(np.all(np.isfinite(self.model.states)))
 
 
+def rig_effects_on(params_file: str | None) -> bool:
+    """``rig_effects`` of a pneumatic parameter file (the packaged file when None): whether
+    the plant adapter applies the file's valve command chain and pre-sliding."""
+    path = packaged_params('pneumatic_cylinder') if not params_file else params_file
+    value = load_yaml(path).get('rig_effects', False)
+    if not isinstance(value, bool):
+        raise ValueError(f'{path}: rig_effects: {value!r} must be true or false')
+    return value
+
+
 def command_chain_of_file(params_file: str | None) -> CommandChainConstants:
     """The ``valve_command`` section of a pneumatic parameter file (the packaged file when
-    None); a file without the section has the chain off."""
+    None), as written (whether it is applied is ``rig_effects``); no section: all off."""
     path = packaged_params('pneumatic_cylinder') if not params_file else params_file
     return CommandChainConstants.from_dict(load_yaml(path).get('valve_command'), str(path))
 
 
 def presliding_stiffness_of_file(params_file: str | None) -> float:
     """``friction.presliding_stiffness`` (N/m) of a pneumatic parameter file (the packaged
-    file when None); 0 when absent (rigid stick, eq. (6) as printed)."""
+    file when None), as written (whether it is applied is ``rig_effects``); 0 when absent
+    (rigid stick, eq. (6) as printed)."""
     path = packaged_params('pneumatic_cylinder') if not params_file else params_file
     value = (load_yaml(path).get('friction') or {}).get('presliding_stiffness', 0.0)
     try:

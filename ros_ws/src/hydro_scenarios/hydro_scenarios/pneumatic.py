@@ -165,7 +165,8 @@ def case_params(case: Case, base: Any = None, test_to_test_std: float = TEST_TO_
 
 def case_presliding_stiffness(value: float | None = None) -> float:
     """The slide's pre-sliding stiffness of a case (N/m): the packaged parameter file's
-    ``friction.presliding_stiffness`` unless ``value`` is given."""
+    ``friction.presliding_stiffness`` unless ``value`` is given. The Tables rig has it on
+    whatever the file's ``rig_effects`` switch says (the packaged nominal model has it off)."""
     return _packaged_rig()[1] if value is None else float(value)
 
 
@@ -173,7 +174,7 @@ def case_command_chain(chain: Any = None):
     """The rig's valve command chain of a case (DAC, electrical noise, spool hysteresis,
     output latency): the packaged parameter file's ``valve_command`` section unless
     ``chain`` (a :class:`~hydro_plants.pneumatic_cylinder.valve.CommandChainConstants`) is
-    given."""
+    given; on in the Tables rig whatever the file's ``rig_effects`` switch says."""
     return _packaged_rig()[0] if chain is None else chain
 
 
@@ -188,10 +189,13 @@ def _packaged_rig() -> tuple[Any, float]:
     return _RIG[0]
 
 
-def case_params_file_dict(params: Any, chain: Any, presliding_stiffness: float) -> dict[str, Any]:
+def case_params_file_dict(params: Any, chain: Any, presliding_stiffness: float,
+                          rig_effects: bool = True) -> dict[str, Any]:
     """The parameter-file form of a case's plant (what the plant node loads): the model's
-    parameters, the command chain's section and the pre-sliding stiffness."""
+    parameters and the rig's effects, this command chain and pre-sliding stiffness, switched
+    on (``rig_effects: true``; the Tables rig) or written but off."""
     data = params.to_dict()
+    data['rig_effects'] = bool(rig_effects)
     data['valve_command'] = chain.to_dict()
     data['friction']['presliding_stiffness'] = float(presliding_stiffness)
     return data

@@ -56,11 +56,18 @@ valve:
   # this bandwidth between u and the spool; 0 = none (the paper's model) [S: 120 Hz].
   spool_bandwidth: 120.0
 
+# Effects of the paper's rig outside eqs. (1)-(7): the valve command chain (valve_command)
+# and pre-sliding (friction.presliding_stiffness), applied by the plant adapter
+# (hydro_plants.machines) when true. Off here: this file is the nominal model, the one the
+# identification and diagnosis tools know and compare recordings with (switched on, their
+# null case would find the effects "missing"). The Tables I-VI scenario's rig switches them on
+# (hydro_scenarios.pneumatic), as does scenarios/pneumatic_tracking.py --rig-effects.
+rig_effects: false
+
 valve_command:
   # The rig between the controller's u and the spool, left out of eqs. (1)-(2) (the paper
   # neglects the spool, Sect. III). Read by the plant adapter (hydro_plants.machines) through
-  # hydro_plants.pneumatic_cylinder.valve.ValveCommandChain; 0 = off. Part of the paper's rig,
-  # so on here.
+  # hydro_plants.pneumatic_cylinder.valve.ValveCommandChain when rig_effects is true; 0 = off.
   # Spool hysteresis, fraction of the full spool stroke, as a play element: the MPYE data
   # sheet's maximum, 0.4 % (proportional-solenoid hysteresis and spool friction) [A: data-sheet
   # maximum as the worst case; the rig's own valve was not characterised in the paper].
