@@ -2,8 +2,9 @@
 """Tables I-VI of seed 001 (Ning & Bone, SMCL vs SMCN on a pneumatic cylinder) in simulation.
 
 Runs the paper's experiment matrix -- orientation x payload x trajectory x controller, 28
-cases -- each --repetitions times with different seeds (pressure noise and the test's friction
-factor), composing the plant node's adapter, the reference and the controller node's law in
+cases -- each --repetitions times with different seeds (pressure and valve-input noise, the
+test's friction factor) on the rig (the packaged plant file with its rig effects switched on:
+valve command chain, pre-sliding), composing the plant node's adapter, the reference and the controller node's law in
 one process (hydro_scenarios.inprocess), then one case through the ROS node graph in lockstep
 to show that it gives the same tracking error. Writes into --out:
 
@@ -118,6 +119,8 @@ def main(argv=None) -> int:
             'seeds': list(range(args.seed, args.seed + args.repetitions)),
             'rate_hz': pn.RATE, 'tables_run': list(tables_req),
             'test_to_test_friction_std': pn.TEST_TO_TEST_STD,
+            'rig_effects': {'valve_command': pn.case_command_chain().to_dict(),
+                            'presliding_stiffness_n_per_m': pn.case_presliding_stiffness()},
             'in_process_wall_s': round(time.monotonic() - t0, 2),
             'model_note': MODEL_NOTE}
     code = 0
