@@ -3,10 +3,10 @@
 
 Runs the paper's experiment matrix -- orientation x payload x trajectory x controller, 28
 cases -- each --repetitions times with different seeds (pressure and valve-input noise, the
-test's friction factor) on the rig (the packaged plant file with its rig effects switched on:
-valve command chain, pre-sliding), composing the plant node's adapter, the reference and the controller node's law in
-one process (hydro_scenarios.inprocess), then one case through the ROS node graph in lockstep
-to show that it gives the same tracking error. Writes into --out:
+test's friction factor) on the rig (the packaged plant file with its rig effects switched
+on: valve command chain, pre-sliding), composing the plant node's adapter, the reference and
+the controller node's law in one process (hydro_scenarios.inprocess), then one case through
+the ROS node graph in lockstep to show that it gives the same tracking error. Writes into --out:
 
   report.md        one table per paper table (paper mean and range beside the simulated mean,
                    std and ratio), the summary and the paper's claims held / not held, why
