@@ -296,13 +296,15 @@ def _integer(x: float, default: int) -> int:
     return int(x) if math.isfinite(x) else default
 
 
-def _mapping(data: dict, name: str, keys: tuple[str, ...], errors: list[str]) -> dict:
+def _mapping(data: dict, name: str, keys: tuple[str, ...], errors: list[str],
+             where: str | None = None) -> dict:
+    where = name if where is None else where
     section = data.get(name) or {}
     if not isinstance(section, dict):
-        errors.append(f'{name}: must be a mapping')
+        errors.append(f'{where}: must be a mapping')
         return {}
     for key in sorted(set(section) - set(keys)):
-        errors.append(f'{name}.{key}: unknown (known: {", ".join(keys)})')
+        errors.append(f'{where}.{key}: unknown (known: {", ".join(keys)})')
     return section
 
 
@@ -368,8 +370,8 @@ def load_config(family: str, path: Path, overrides: dict[str, Any] | None = None
             cfg['table'][key] = int(n) if math.isfinite(n) else default
         cfg['identification'] = None
         if tb.get('identification') is not None:
-            ident = _mapping(tb, 'identification', _IDENT_KEYS, errors)
             where = 'table.identification'
+            ident = _mapping(tb, 'identification', _IDENT_KEYS, errors, where)
             cfg['identification'] = {
                 'command_step': _number(ident, 'command_step', where, errors, default=0.25),
                 'pressure_levels': _integer(_number(ident, 'pressure_levels', where, errors,
