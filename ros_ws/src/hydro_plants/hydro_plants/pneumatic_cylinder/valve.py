@@ -321,8 +321,8 @@ class CommandChainConstants:
     hysteresis:
         Width of the spool's hysteresis loop as a fraction of the full spool stroke (u from
         -2.5 V to +2.5 V), modelled as a play (backlash) element: the spool command moves only
-        once the input has crossed the loop's half width (magnetic hysteresis of the
-        proportional solenoid and spool friction).
+        once the input has crossed the loop's half width (what the valve's internal spool
+        position loop leaves of the solenoid's magnetic hysteresis and the spool's friction).
     dac_bits:
         Resolution of the PC's analogue output over the valve's 0-10 V input range (the preamp
         maps u = +-2.5 V onto it, Sect. II): u is rounded to 2 * command_range / 2**bits.
