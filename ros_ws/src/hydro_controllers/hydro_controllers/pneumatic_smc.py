@@ -396,10 +396,9 @@ def make(cfg: dict, control_period: float) -> _PneumaticSmc:
     if cfg['family'] == 'smcl':
         lm = cfg['linear_model']
         return LinearModelSmc(gains, lm['n0'], lm['d1'], lm['d2'], control_period, limit)
-    from hydro_plants.pneumatic_cylinder import load_pneumatic_params
     nm = cfg['nominal_model']
     try:
-        params = load_pneumatic_params(nm['params_file'], preset=nm['preset'])
+        params = _nominal_params(nm['params_file'], nm['preset'])
     except ValueError as exc:
         raise ValueError(f'{cfg["source"]}: nominal_model: {exc}') from None
     valve = None
@@ -410,6 +409,23 @@ def make(cfg: dict, control_period: float) -> _PneumaticSmc:
 
 
 _FITTED: dict[tuple, Any] = {}
+_NOMINAL: dict[tuple, Any] = {}
+
+
+def _nominal_params(params_file: Path | None, preset: str | None) -> Any:
+    """The nominal plant parameters of an SMCN file, read once per file version and preset
+    (a table reproduction makes a controller per run)."""
+    from hydro_plants.paramfile import packaged_params
+    from hydro_plants.pneumatic_cylinder import load_pneumatic_params
+    path = Path(params_file) if params_file is not None else packaged_params(MACHINE)
+    try:
+        stamp = path.stat().st_mtime_ns
+    except OSError:
+        stamp = None
+    key = (str(path), stamp, preset)
+    if key not in _NOMINAL:
+        _NOMINAL[key] = load_pneumatic_params(params_file, preset=preset)
+    return _NOMINAL[key]
 
 
 def fitted_valve(valve: Any, identification: tuple) -> Any:
