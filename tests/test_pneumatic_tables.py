@@ -92,3 +92,63 @@ def test_scenario_refuses_bad_arguments(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and 'not empty' in proc.stderr
     assert (full / 'keep.txt').read_text() == 'precious'
+
+
+def test_valve_command_chain_play_rounding_and_latency():
+    """The rig's command chain of the packaged file: a 0.4 % play, 12-bit rounding, noise;
+    the adapter holds the old command for the output latency."""
+    from hydro_plants.machines import PneumaticAdapter, command_chain_of_file, rig_effects_on
+    from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
+    packaged = command_chain_of_file(None)
+    assert packaged.hysteresis == 0.004 and packaged.dac_bits == 12
+    assert packaged.electrical_noise_std > 0 and packaged.output_latency > 0
+    # the packaged file is the nominal model: its plant runs without them; the Tables rig
+    # and the graph case's plant file switch them on
+    assert not rig_effects_on(None)
+    assert not PneumaticAdapter(None, None, 2e-3, seed=0).chain.active
+    assert pn.case_command_chain() == packaged
+    case = pn.case_params_file_dict(pn.case_params(pn.Case('I', 'sine_0.5Hz', 'smcn')),
+                                    packaged, pn.case_presliding_stiffness())
+    assert case['rig_effects'] is True and case['valve_command'] == packaged.to_dict()
+    play = ValveCommandChain(CommandChainConstants(hysteresis=0.004), 2.5)
+    assert play.apply(0.005) == 0.0                       # inside the 0.02 V wide loop
+    assert play.apply(0.11) == pytest.approx(0.10)        # dragged along at the half width
+    assert play.apply(0.105) == pytest.approx(0.10)       # reversal: held
+    assert play.apply(0.0) == pytest.approx(0.01)
+    dac = ValveCommandChain(CommandChainConstants(dac_bits=12), 2.5)
+    assert dac.apply(0.1234) == pytest.approx(round(0.1234 / (5 / 4096)) * 5 / 4096)
+    assert dac.apply(9.0) == 2.5
+    with pytest.raises(ValueError, match='valve_command.hysteresis'):
+        CommandChainConstants.from_dict({'hysteresis': -1, 'bogus': 1})
+    late = PneumaticAdapter(None, None, 2e-3, seed=0, command_chain=CommandChainConstants(
+        output_latency=1e-3))
+    prompt = PneumaticAdapter(None, None, 2e-3, seed=0, command_chain=CommandChainConstants())
+    for a in (late, prompt):
+        a.step(0.0, [2.5])
+    # half the period at the old (holding) command: about half the pressure rise
+    rise = [a.true_state()['chamber_a_pressure'] - prompt.model.equilibrium(0.0)[0, 2]
+            for a in (late, prompt)]
+    assert 0.3 * rise[1] < rise[0] < 0.7 * rise[1]
+
+
+def test_presliding_deflects_the_payload_the_encoder_reads():
+    """Pre-sliding: a stuck slide pushed by 60 N (below the 83 N break-away) reads
+    60 N / sigma0 further on; off (0) it reads the rigid stick of eq. (6)."""
+    from hydro_plants.machines import PneumaticAdapter, presliding_stiffness_of_file
+    from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants
+    sigma0 = presliding_stiffness_of_file(None)
+    assert sigma0 == pytest.approx(83.0 / 20e-6, rel=0.01)     # 20 um at break-away
+    assert pn.case_presliding_stiffness() == sigma0             # on in the Tables rig
+    quiet = CommandChainConstants()
+    soft = PneumaticAdapter(None, None, 2e-3, seed=0, load='constant:torque=60',
+                            command_chain=quiet, sensor_noise=False,
+                            presliding_stiffness=sigma0)
+    rigid = PneumaticAdapter(None, None, 2e-3, seed=0, load='constant:torque=60',
+                             command_chain=quiet, sensor_noise=False, presliding_stiffness=0.0)
+    for i in range(50):
+        for a in (soft, rigid):
+            a.step(i * 2e-3, [0.0])
+    assert soft.true_state()['position'] == rigid.true_state()['position'] == 0.0   # stuck
+    assert rigid.measure(0).position[0] == 0.0
+    assert soft.payload_offset(0.1) == pytest.approx(60.0 / sigma0, abs=1e-9)
+    assert soft.measure(int(0.1e9)).position[0] == pytest.approx(1e-5)   # 14.5 um -> 1 count

@@ -19,7 +19,11 @@ valve's +-2.5 V. They differ in the equivalent control:
   U(u_eq, y, pa, pb) = U_hat, U = k R T fa(u, pa) / (ya0 + y) - k R T fb(u, pb) / (yb0 - y)
   (19) [B16], by linear interpolation in a lookup table of the valve flow functions built
   offline (:class:`hydro_plants.pneumatic_cylinder.valve.ValveTable`) from the controller's
-  own nominal parameter file (5.8 kg, horizontal), never the plant's true parameters.
+  own nominal parameter file (5.8 kg, horizontal), never the plant's true parameters; as on
+  the rig, whose table came from valve functions fitted to experiments (the paper's ref. [8]),
+  the table is built from the valve constants an emulated flow identification fits
+  (``table.identification`` of the parameter file;
+  :class:`hydro_plants.pneumatic_cylinder.valve.FlowIdentification`).
 
 Velocity and acceleration come from backward differences of the encoder position, as on the
 rig (Sect. II): y'_k = (y_k - y_k-1) / h, y''_k = (y'_k - y'_k-1) / h. Both laws were tuned for
@@ -154,6 +158,9 @@ class LinearModelSmc(_PneumaticSmc):
                 - lam * lam * (v - vd)) / self.n0                             # (10)
 
 
+_TABLES: dict[tuple, Any] = {}
+
+
 class NominalPneumaticModel:
     """The model terms SMCN uses, on its nominal parameters: M, Cvf, areas, ya0, yb0, k R T
     and the offline valve table of (1)-(2).
@@ -164,11 +171,18 @@ class NominalPneumaticModel:
         A :class:`hydro_plants.pneumatic_cylinder.PneumaticParams` (the nominal set).
     command_points, pressure_points:
         Size of the valve table grid.
+    valve:
+        The valve constants the table is built from: ``params.valve()`` when None (an exact
+        table of the nominal valve), else e.g. the constants a flow identification fitted
+        (:class:`hydro_plants.pneumatic_cylinder.valve.FlowIdentification`), as the paper's
+        table was built from functions fitted to experiments (its ref. [8]).
     """
 
-    def __init__(self, params: Any, command_points: int = 101, pressure_points: int = 121):
+    def __init__(self, params: Any, command_points: int = 101, pressure_points: int = 121,
+                 valve: Any = None):
         from hydro_plants.pneumatic_cylinder.valve import ValveTable
         self.params = params
+        self.valve = params.valve() if valve is None else valve
         self.mass = params.moving_mass
         self.viscous = params.viscous_friction * params.friction_scale
         self.area_a = self.area_b = params.area
@@ -178,7 +192,10 @@ class NominalPneumaticModel:
         self.min_length_b = 0.1 * params.dead_length_b
         self.heat_ratio = params.heat_ratio
         self.krt = params.krt
-        self.table = ValveTable.from_valve(params.valve(), command_points, pressure_points)
+        key = (self.valve, int(command_points), int(pressure_points))
+        if key not in _TABLES:    # offline and deterministic: built once per process
+            _TABLES[key] = ValveTable.from_valve(self.valve, command_points, pressure_points)
+        self.table = _TABLES[key]
 
     def lengths(self, y: float) -> tuple[float, float]:
         """(ya0 + y, yb0 - y), floored as in the plant kernel."""
@@ -247,6 +264,7 @@ class NonlinearModelSmc(_PneumaticSmc):
 SECTIONS = ('family', 'machine', 'gains', 'linear_model', 'nominal_model', 'table', 'limits')
 _GAIN_KEYS = ('lam', 'ks', 'phi')
 _LINEAR_KEYS = ('n0', 'd1', 'd2')
+_IDENT_KEYS = ('command_step', 'pressure_levels', 'flow_gain_error', 'flow_noise_std', 'seed')
 
 
 def _number(section: dict, key: str, where: str, errors: list[str], positive: bool = True,
@@ -274,13 +292,19 @@ def _number(section: dict, key: str, where: str, errors: list[str], positive: bo
     return x
 
 
-def _mapping(data: dict, name: str, keys: tuple[str, ...], errors: list[str]) -> dict:
+def _integer(x: float, default: int) -> int:
+    return int(x) if math.isfinite(x) else default
+
+
+def _mapping(data: dict, name: str, keys: tuple[str, ...], errors: list[str],
+             where: str | None = None) -> dict:
+    where = name if where is None else where
     section = data.get(name) or {}
     if not isinstance(section, dict):
-        errors.append(f'{name}: must be a mapping')
+        errors.append(f'{where}: must be a mapping')
         return {}
     for key in sorted(set(section) - set(keys)):
-        errors.append(f'{name}.{key}: unknown (known: {", ".join(keys)})')
+        errors.append(f'{where}.{key}: unknown (known: {", ".join(keys)})')
     return section
 
 
@@ -336,13 +360,28 @@ def load_config(family: str, path: Path, overrides: dict[str, Any] | None = None
         if preset is not None and not isinstance(preset, str):
             errors.append('nominal_model.preset: must be a preset name or null')
         cfg['nominal_model'] = {'params_file': resolved, 'preset': preset}
-        tb = _mapping(data, 'table', ('command_points', 'pressure_points'), errors)
+        tb = _mapping(data, 'table', ('command_points', 'pressure_points', 'identification'),
+                      errors)
         cfg['table'] = {}
         for key, default in (('command_points', 101), ('pressure_points', 121)):
             n = _number(tb, key, 'table', errors, default=default)
             if math.isfinite(n) and n < 3:
                 errors.append(f'table.{key}: {n} must be >= 3')
             cfg['table'][key] = int(n) if math.isfinite(n) else default
+        cfg['identification'] = None
+        if tb.get('identification') is not None:
+            where = 'table.identification'
+            ident = _mapping(tb, 'identification', _IDENT_KEYS, errors, where)
+            cfg['identification'] = {
+                'command_step': _number(ident, 'command_step', where, errors, default=0.25),
+                'pressure_levels': _integer(_number(ident, 'pressure_levels', where, errors,
+                                                    default=7), 7),
+                'flow_gain_error': _number(ident, 'flow_gain_error', where, errors,
+                                           positive=False, default=0.0),
+                'flow_noise_std': _number(ident, 'flow_noise_std', where, errors,
+                                          positive=False, default=0.0),
+                'seed': _integer(_number(ident, 'seed', where, errors, positive=False,
+                                         default=0), 0)}
         if data.get('linear_model'):
             errors.append('linear_model: not used by the smcn family')
     if errors:
@@ -357,14 +396,47 @@ def make(cfg: dict, control_period: float) -> _PneumaticSmc:
     if cfg['family'] == 'smcl':
         lm = cfg['linear_model']
         return LinearModelSmc(gains, lm['n0'], lm['d1'], lm['d2'], control_period, limit)
-    from hydro_plants.pneumatic_cylinder import load_pneumatic_params
     nm = cfg['nominal_model']
     try:
-        params = load_pneumatic_params(nm['params_file'], preset=nm['preset'])
+        params = _nominal_params(nm['params_file'], nm['preset'])
     except ValueError as exc:
         raise ValueError(f'{cfg["source"]}: nominal_model: {exc}') from None
-    model = NominalPneumaticModel(params, **cfg['table'])
+    valve = None
+    if cfg.get('identification'):
+        valve = fitted_valve(params.valve(), tuple(sorted(cfg['identification'].items())))
+    model = NominalPneumaticModel(params, **cfg['table'], valve=valve)
     return NonlinearModelSmc(gains, model, control_period, limit)
+
+
+_FITTED: dict[tuple, Any] = {}
+_NOMINAL: dict[tuple, Any] = {}
+
+
+def _nominal_params(params_file: Path | None, preset: str | None) -> Any:
+    """The nominal plant parameters of an SMCN file, read once per file version and preset
+    (a table reproduction makes a controller per run)."""
+    from hydro_plants.paramfile import packaged_params
+    from hydro_plants.pneumatic_cylinder import load_pneumatic_params
+    path = Path(params_file) if params_file is not None else packaged_params(MACHINE)
+    try:
+        stamp = path.stat().st_mtime_ns
+    except OSError:
+        stamp = None
+    key = (str(path), stamp, preset)
+    if key not in _NOMINAL:
+        _NOMINAL[key] = load_pneumatic_params(params_file, preset=preset)
+    return _NOMINAL[key]
+
+
+def fitted_valve(valve: Any, identification: tuple) -> Any:
+    """The valve constants the flow identification ``identification`` (sorted (key, value)
+    pairs of :class:`~hydro_plants.pneumatic_cylinder.valve.FlowIdentification`) fits to
+    ``valve``; deterministic, so remembered per process."""
+    from hydro_plants.pneumatic_cylinder.valve import FlowIdentification
+    key = (valve, identification)
+    if key not in _FITTED:
+        _FITTED[key] = FlowIdentification(**dict(identification)).fit(valve)
+    return _FITTED[key]
 
 
 __all__ = ['BackwardDifference', 'SmcGains', 'LinearModelSmc', 'NonlinearModelSmc',

@@ -56,12 +56,48 @@ valve:
   # this bandwidth between u and the spool; 0 = none (the paper's model) [S: 120 Hz].
   spool_bandwidth: 120.0
 
+# Effects of the paper's rig outside eqs. (1)-(7): the valve command chain (valve_command)
+# and pre-sliding (friction.presliding_stiffness), applied by the plant adapter
+# (hydro_plants.machines) when true. Off here: this file is the nominal model, the one the
+# identification and diagnosis tools know and compare recordings with (switched on, their
+# null case would find the effects "missing"). The Tables I-VI scenario's rig switches them on
+# (hydro_scenarios.pneumatic), as does scenarios/pneumatic_tracking.py --rig-effects.
+rig_effects: false
+
+valve_command:
+  # The rig between the controller's u and the spool, left out of eqs. (1)-(2) (the paper
+  # neglects the spool, Sect. III). Read by the plant adapter (hydro_plants.machines) through
+  # hydro_plants.pneumatic_cylinder.valve.ValveCommandChain when rig_effects is true; 0 = off.
+  # Spool hysteresis, fraction of the full spool stroke, as a play element: the MPYE data
+  # sheet's maximum, 0.4 % (proportional-solenoid hysteresis and spool friction) [A: data-sheet
+  # maximum as the worst case; the rig's own valve was not characterised in the paper].
+  hysteresis: 0.004
+  # Resolution of the PC's analogue output over the valve's 0-10 V (u = +-2.5 V through the
+  # preamp, Sect. II): 12 bits -> 1.2 mV of u [A: the usual converter of a PC I/O board of the
+  # paper's time; the board is not named].
+  dac_bits: 12
+  # White electrical noise at the valve input (converter, preamp, cable pick-up), in V of u:
+  # 1 mV (2 mV at the 0-10 V valve input, 0.02 % of its span) [A: a quiet laboratory set-up].
+  electrical_noise_std: 1.0e-3
+  # Sampling instant -> new command at the valve: reading the encoder counter and two A/D
+  # channels, computing the law and writing the D/A on a Pentium PC in C (Sect. II); the old
+  # command is held meanwhile [A: 0.1 ms, a few ISA-bus conversions and accesses].
+  output_latency: 1.0e-4
+
 friction:
   # Eq. (6) with Karnopp band; experimentally determined for 5.8 kg, horizontal [S]
   static: 83.0            # N, Fsf, stick-slip (break-away) force [S]
   coulomb: 34.0           # N, Fcf [S]
   viscous: 78.0           # N s/m, Cvf [S]
   stick_velocity: 1.0e-4  # m/s, Karnopp band: |y'| below counts as rest [A]
+  # Pre-sliding: eq. (6) makes a stuck slide rigid, but the elastomer piston and band seals
+  # of the rodless cylinder and the slide's guide deflect elastically under the friction
+  # force before gross sliding (Dahl; LuGre's bristles). The encoder reads the payload,
+  # displaced by (Fr - Cvf y') / sigma0 from the friction contact (hydro_plants.machines,
+  # quasi-static). sigma0 = Fsf / 20 um: a break-away displacement of 20 um, two encoder
+  # counts [A: elastomer-sealed cylinders show pre-sliding displacements of some 10 to 100 um,
+  # hard rolling guides a few um; the paper gives none]. 0 = rigid stick.
+  presliding_stiffness: 4.15e6   # N/m, sigma0
   # The paper found the linear slide's friction lower when vertical (Sect. V-B), enough to
   # outweigh gravity (its 0.5 Hz sine RMSE fell 18 % / 8 %), but gives no number: all three
   # terms are scaled by this factor in the vertical orientation, a moderate 20 % drop [A].

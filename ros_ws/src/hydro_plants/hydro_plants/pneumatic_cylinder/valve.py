@@ -29,12 +29,23 @@ holds fa and fb on a (u, p) grid, interpolates them linearly and inverts U(u, y,
 paper's eq. (19) for u -- the offline lookup table of the paper's SMCN (Sect. IV-B). It is built
 from these functions (or from measured flows) once, offline.
 
+The paper's table was built from *fitted* functions, so it carries the fit's error;
+:class:`FlowIdentification` emulates that identification (a static flow test with a flow
+meter's calibration error and scatter, then a least-squares fit of (B8)-(B9)) and returns the
+fitted constants SMCN's table is built from.
+
+:class:`ValveCommandChain` is the rig between the controller's u and the spool that eqs.
+(1)-(2) leave out (Sect. III neglects the spool): the D/A's resolution, electrical noise at
+the valve input and the spool's hysteresis; the plant adapter applies it, and the output
+latency, before the kernels integrate the period.
+
 The scalar functions are numba-compiled (``NUMBA_DISABLE_JIT=1`` runs them as plain Python)
 and are the single implementation used by the plant kernels, the linearisation, the table and
 the identification tools.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -213,5 +224,216 @@ class ValveTable:
         return float(np.interp(target, curve, self.commands))
 
 
+# --- the identification a fitted table comes from -------------------------------------------
+
+@dataclass(frozen=True)
+class FlowIdentification:
+    """A static flow test of the valve and the fit of (B8)-(B9) to it -- how a table like the
+    paper's (its functions fa, fb were fitted to experiments, ref. [8]) acquires its error.
+
+    The mass flow into chamber A's port is measured at commands from -range to +range every
+    ``command_step`` V and at ``pressure_levels`` chamber pressures evenly between 1.3 atm and
+    0.95 ps (held by a downstream throttle), by a flow meter whose reading is off by
+    ``flow_gain_error`` (systematic calibration error, relative) and scatters by
+    ``flow_noise_std`` (relative, one draw per point from ``seed``); chamber B's port is taken as
+    the mirror image, as the fitted functions of a symmetric valve are. Cmax, the underlap xi0
+    and the critical ratio b are then fitted by least squares on errors relative to the reading
+    (plus 1 % of the largest flow, so that the null-region points do not dominate),
+    Levenberg-Marquardt.
+    """
+
+    command_step: float = 0.25
+    pressure_levels: int = 7
+    flow_gain_error: float = 0.0
+    flow_noise_std: float = 0.0
+    seed: int = 0
+
+    def measurements(self, valve: 'ValveConstants') -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u, p, measured fa) of the test, flattened."""
+        n_u = int(round(2 * valve.command_range / self.command_step)) + 1
+        u = np.linspace(-valve.command_range, valve.command_range, n_u)
+        p = np.linspace(1.3 * valve.atmosphere, 0.95 * valve.supply_pressure,
+                        int(self.pressure_levels))
+        uu, pp = (g.ravel() for g in np.meshgrid(u, p, indexing='ij'))
+        true = np.array([valve.fa(a, b) for a, b in zip(uu, pp)])
+        rng = np.random.default_rng([int(self.seed), 13])
+        meas = true * (1.0 + self.flow_gain_error
+                       + self.flow_noise_std * rng.standard_normal(true.shape))
+        return uu, pp, meas
+
+    def fit(self, valve: 'ValveConstants') -> 'ValveConstants':
+        """The valve constants fitted to this test of ``valve`` (Cmax, xi0, b; the rest as
+        ``valve``): Levenberg-Marquardt on the relative errors, started at ``valve``'s own
+        constants (the fit's starting guess; with exact data it returns them)."""
+        uu, pp, meas = self.measurements(valve)
+        scale = np.abs(meas) + 0.01 * np.max(np.abs(meas))
+        lo, hi = np.array([-1.0, 1e-4, 0.05]), np.array([1.0, 0.3, 0.6])
+
+        def constants(x):
+            return dataclasses.replace(valve, max_conductance=valve.max_conductance
+                                       * math.exp(x[0]), underlap=float(x[1]),
+                                       critical_ratio=float(x[2]))
+
+        def residual(x):
+            v = constants(x)
+            return np.array([v.fa(a, b) for a, b in zip(uu, pp)]) / scale - meas / scale
+
+        x = np.array([0.0, valve.underlap, valve.critical_ratio])
+        r = residual(x)
+        cost, mu = float(r @ r), 1e-3
+        for _ in range(100):
+            jac = np.empty((len(r), 3))
+            for k in range(3):     # forward differences
+                dx = np.zeros(3)
+                dx[k] = 1e-6
+                jac[:, k] = (residual(x + dx) - r) / 1e-6
+            g = jac.T @ r
+            a = jac.T @ jac
+            improved = False
+            while mu < 1e10:
+                x_new = np.clip(x - np.linalg.solve(a + mu * np.diag(np.diag(a) + 1e-30), g),
+                                lo, hi)
+                r_new = residual(x_new)
+                c_new = float(r_new @ r_new)
+                if c_new < cost:
+                    improved = True
+                    break
+                mu *= 10.0
+            if not improved:
+                break
+            done = cost - c_new <= 1e-12 * max(cost, 1e-30)
+            x, r, cost, mu = x_new, r_new, c_new, max(mu / 10.0, 1e-12)
+            if done:
+                break
+        return constants(x)
+
+
+# --- the rig's command chain: what eqs. (1)-(7) leave out between u and the spool ------------
+
+COMMAND_CHAIN_KEYS = ('hysteresis', 'dac_bits', 'electrical_noise_std', 'output_latency')
+
+
+@dataclass(frozen=True)
+class CommandChainConstants:
+    """Effects of the rig between the controller's u and the valve spool that the paper's model
+    (eqs. (1)-(2): flow = f(u, p), spool dynamics neglected) leaves out. Every value 0 = off.
+
+    hysteresis:
+        Width of the spool's hysteresis loop as a fraction of the full spool stroke (u from
+        -2.5 V to +2.5 V), modelled as a play (backlash) element: the spool command moves only
+        once the input has crossed the loop's half width (what the valve's internal spool
+        position loop leaves of the solenoid's magnetic hysteresis and the spool's friction).
+    dac_bits:
+        Resolution of the PC's analogue output over the valve's 0-10 V input range (the preamp
+        maps u = +-2.5 V onto it, Sect. II): u is rounded to 2 * command_range / 2**bits.
+    electrical_noise_std:
+        V in units of u: white noise added at the valve input each period (DAC, preamp and
+        cable pick-up).
+    output_latency:
+        s from the sampling instant to the new command reaching the valve (conversion,
+        computation and output of one control period); the previous command is held meanwhile.
+    """
+
+    hysteresis: float = 0.0
+    dac_bits: int = 0
+    electrical_noise_std: float = 0.0
+    output_latency: float = 0.0
+
+    @classmethod
+    def from_dict(cls, section: dict | None, source: str = '<params>') -> 'CommandChainConstants':
+        """From a parameter file's ``valve_command`` section (missing keys: off); every bad
+        value in one ValueError."""
+        section = section or {}
+        if not isinstance(section, dict):
+            raise ValueError(f'{source}: valve_command must be a mapping')
+        errors = [f'valve_command.{k}: unknown (known: {", ".join(COMMAND_CHAIN_KEYS)})'
+                  for k in sorted(set(section) - set(COMMAND_CHAIN_KEYS))]
+        values: dict[str, float] = {}
+        for key in COMMAND_CHAIN_KEYS:
+            v = section.get(key, 0)
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                errors.append(f'valve_command.{key}: {v!r} is not a number')
+                continue
+            if not math.isfinite(x) or x < 0:
+                errors.append(f'valve_command.{key}: {v!r} must be a finite number >= 0')
+            values[key] = x
+        if values.get('hysteresis', 0.0) >= 1.0:
+            errors.append('valve_command.hysteresis: must be a fraction of the stroke (< 1)')
+        if errors:
+            raise ValueError(f'{source}: ' + '; '.join(errors))
+        return cls(hysteresis=values['hysteresis'], dac_bits=int(values['dac_bits']),
+                   electrical_noise_std=values['electrical_noise_std'],
+                   output_latency=values['output_latency'])
+
+    def to_dict(self) -> dict[str, float]:
+        return {'hysteresis': self.hysteresis, 'dac_bits': self.dac_bits,
+                'electrical_noise_std': self.electrical_noise_std,
+                'output_latency': self.output_latency}
+
+
+class ValveCommandChain:
+    """u (V) as the controller outputs it -> the spool command the valve acts on.
+
+    In order: the DAC's rounding (``dac_bits``), electrical noise at the valve input
+    (``electrical_noise_std``, seeded), clip to the command range, then the spool's hysteresis
+    as a play element of total width ``hysteresis`` x 2 command_range. The output latency is
+    applied by the caller (it splits the period; see the plant adapter). Plain Python, one
+    call per control period.
+
+    Parameters
+    ----------
+    constants:
+        :class:`CommandChainConstants`.
+    command_range:
+        V, |u| of a fully open spool (2.5 V).
+    seed:
+        Seed of the noise.
+    """
+
+    def __init__(self, constants: CommandChainConstants, command_range: float, seed: int = 0):
+        self.constants = constants
+        self.command_range = float(command_range)
+        self.step_size = (2.0 * self.command_range / 2 ** constants.dac_bits
+                          if constants.dac_bits > 0 else 0.0)
+        self.half_play = constants.hysteresis * self.command_range   # half of 2 umax * h
+        self.rng = np.random.default_rng([int(seed), 11])
+        self._noise: list[float] = []
+        self._noise_i = 0
+        self.spool_command = 0.0
+
+    @property
+    def active(self) -> bool:
+        c = self.constants
+        return bool(c.hysteresis or c.dac_bits or c.electrical_noise_std or c.output_latency)
+
+    def reset(self, spool_command: float = 0.0) -> None:
+        """Start with the play element at ``spool_command`` (the valve's holding command)."""
+        self.spool_command = float(spool_command)
+
+    def apply(self, u: float) -> float:
+        """The spool command for the controller's ``u`` this period."""
+        c = self.constants
+        if self.step_size > 0.0:
+            u = round(u / self.step_size) * self.step_size
+        if c.electrical_noise_std > 0.0:
+            if self._noise_i >= len(self._noise):      # drawn in blocks (same sequence)
+                self._noise = self.rng.standard_normal(4096).tolist()
+                self._noise_i = 0
+            u += c.electrical_noise_std * self._noise[self._noise_i]
+            self._noise_i += 1
+        lim = self.command_range
+        u = -lim if u < -lim else (lim if u > lim else u)
+        if self.half_play > 0.0:
+            if u > self.spool_command + self.half_play:
+                self.spool_command = u - self.half_play
+            elif u < self.spool_command - self.half_play:
+                self.spool_command = u + self.half_play
+            return self.spool_command
+        self.spool_command = u
+        return u
+
+
 __all__ = ['flow_function', 'edge_flow', 'openings', 'chamber_flow', 'ValveConstants',
-           'ValveTable']
+           'ValveTable', 'FlowIdentification', 'CommandChainConstants', 'ValveCommandChain', 'COMMAND_CHAIN_KEYS']
