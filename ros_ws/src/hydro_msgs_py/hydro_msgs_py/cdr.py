@@ -274,12 +274,74 @@ class JointTrajectoryData(NamedTuple):
     points: list[TrajectoryPointData]
 
 
+_HEAD = struct.Struct('<iII')     # stamp sec, nanosec, frame_id length (little endian)
+_U32 = struct.Struct('<I')
+_D2 = struct.Struct('<2d')
+_DUR = struct.Struct('<iI')
+
+
+def _le_string(buf, o: int) -> tuple[str, int]:
+    """A little-endian CDR string at ``o`` (4-aligned) -> (text, offset after it)."""
+    n = _U32.unpack_from(buf, o)[0]
+    end = o + 4 + n
+    if n == 0 or end > len(buf):
+        raise CdrError('bad string length')
+    return bytes(buf[o + 4:end - 1]).decode('utf-8'), end
+
+
+def _le_doubles(buf, o: int) -> tuple[list[float], int]:
+    """A little-endian CDR sequence<float64> at ``o`` (4-aligned) -> (values, offset)."""
+    n = _U32.unpack_from(buf, o)[0]
+    o += 4
+    if n == 0:
+        return [], o
+    o += (o - 4) & 4                 # align 8 relative to the payload start
+    end = o + 8 * n
+    if end > len(buf):
+        raise CdrError(f'truncated message ({len(buf)} bytes, needs {end})')
+    return list(struct.unpack_from(f'<{n}d', buf, o)), end
+
+
+def _le_strings(buf, o: int) -> tuple[list[str], int]:
+    n = _U32.unpack_from(buf, o)[0]
+    if n > len(buf):
+        raise CdrError('bad sequence length')
+    o += 4
+    out = []
+    for _ in range(n):
+        o += (-(o - 4)) % 4
+        t, o = _le_string(buf, o)
+        out.append(t)
+    return out, o
+
+
+def _fast(decode_le, decode_any, buf):
+    """Little-endian buffers (what rmw implementations on x86/ARM write) by the fast path,
+    anything else by the general reader; malformed input -> CdrError either way."""
+    if len(buf) >= 4 and buf[0] == 0 and buf[1] == 1:
+        try:
+            return decode_le(buf)
+        except CdrError:
+            raise
+        except (struct.error, UnicodeDecodeError, IndexError, OverflowError) as exc:
+            raise CdrError(f'malformed message: {exc}') from None
+    return decode_any(buf)
+
+
 def decode_clock(buf: bytes) -> int:
     """``rosgraph_msgs/Clock`` -> nanoseconds."""
     return _Reader(buf).stamp()
 
 
-def decode_fluid_pressure(buf: bytes) -> FluidPressureData:
+def _fluid_pressure_le(buf) -> FluidPressureData:
+    sec, nsec, _ = _HEAD.unpack_from(buf, 4)
+    frame, o = _le_string(buf, 12)
+    o += (-(o - 4)) % 8
+    p, var = _D2.unpack_from(buf, o)
+    return FluidPressureData(sec * NS + nsec, frame, p, var)
+
+
+def _fluid_pressure_any(buf) -> FluidPressureData:
     r = _Reader(buf)
     stamp = r.stamp()
     frame = r.string()
@@ -287,7 +349,23 @@ def decode_fluid_pressure(buf: bytes) -> FluidPressureData:
     return FluidPressureData(stamp, frame, p, var)
 
 
-def decode_joint_state(buf: bytes) -> JointStateData:
+def decode_fluid_pressure(buf: bytes) -> FluidPressureData:
+    return _fast(_fluid_pressure_le, _fluid_pressure_any, buf)
+
+
+def _joint_state_le(buf) -> JointStateData:
+    sec, nsec, _ = _HEAD.unpack_from(buf, 4)
+    frame, o = _le_string(buf, 12)
+    o += (-(o - 4)) % 4
+    names, o = _le_strings(buf, o)
+    o += (-(o - 4)) % 4
+    pos, o = _le_doubles(buf, o)
+    vel, o = _le_doubles(buf, o)
+    eff, o = _le_doubles(buf, o)
+    return JointStateData(sec * NS + nsec, frame, names, pos, vel, eff)
+
+
+def _joint_state_any(buf) -> JointStateData:
     r = _Reader(buf)
     stamp = r.stamp()
     frame = r.string()
@@ -295,7 +373,33 @@ def decode_joint_state(buf: bytes) -> JointStateData:
     return JointStateData(stamp, frame, names, r.doubles(), r.doubles(), r.doubles())
 
 
-def decode_joint_trajectory(buf: bytes) -> JointTrajectoryData:
+def decode_joint_state(buf: bytes) -> JointStateData:
+    return _fast(_joint_state_le, _joint_state_any, buf)
+
+
+def _joint_trajectory_le(buf) -> JointTrajectoryData:
+    sec, nsec, _ = _HEAD.unpack_from(buf, 4)
+    frame, o = _le_string(buf, 12)
+    o += (-(o - 4)) % 4
+    names, o = _le_strings(buf, o)
+    o += (-(o - 4)) % 4
+    n = _U32.unpack_from(buf, o)[0]
+    if n > len(buf):
+        raise CdrError('bad sequence length')
+    o += 4
+    points = []
+    for _ in range(n):
+        pos, o = _le_doubles(buf, o)
+        vel, o = _le_doubles(buf, o)
+        acc, o = _le_doubles(buf, o)
+        eff, o = _le_doubles(buf, o)
+        s_, ns_ = _DUR.unpack_from(buf, o)
+        o += 8
+        points.append(TrajectoryPointData(pos, vel, acc, eff, s_ * NS + ns_))
+    return JointTrajectoryData(sec * NS + nsec, frame, names, points)
+
+
+def _joint_trajectory_any(buf) -> JointTrajectoryData:
     r = _Reader(buf)
     stamp = r.stamp()
     frame = r.string()
@@ -308,3 +412,7 @@ def decode_joint_trajectory(buf: bytes) -> JointTrajectoryData:
         pos, vel, acc, eff = r.doubles(), r.doubles(), r.doubles(), r.doubles()
         points.append(TrajectoryPointData(pos, vel, acc, eff, r.stamp()))
     return JointTrajectoryData(stamp, frame, names, points)
+
+
+def decode_joint_trajectory(buf: bytes) -> JointTrajectoryData:
+    return _fast(_joint_trajectory_le, _joint_trajectory_any, buf)

@@ -79,10 +79,12 @@ def stop_first(child, timeout: float = 15.0) -> None:
 def controller_params(args, family: str, controller_id: str, params_file: str = '',
                       activate_at: float = -1.0, warmup: int = 0,
                       machine: str = MACHINE) -> dict:
+    # no use_sim_time for controllers and the reference: they work on message stamps only, and
+    # a time source would run a Python /clock callback every period on the loop's critical path
     return {'machine': machine, 'family': family, 'params_file': params_file,
             'mode': args.mode, 'control_rate': args.rate, 'controller_id': controller_id,
             'activate_at': activate_at, 'warmup_periods': warmup,
-            'min_command_subscribers': 2, 'use_sim_time': args.mode == 'lockstep'}
+            'min_command_subscribers': 2}
 
 
 def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
@@ -126,14 +128,14 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
             'preset': args.preset, 'load': args.load, 'watchdog_periods': args.watchdog_periods,
             'summary_path': str(summary_path),
             'min_state_subscribers': n_ctrl + n_rec + (0 if lockstep else 1),
-            # reference: its time source + its own tick subscription; controllers: time source
-            'min_clock_subscribers': (2 + n_ctrl + n_rec) if lockstep else 0,
+            # the reference's tick subscription (made once its output is matched) + recorder
+            'min_clock_subscribers': (1 + n_rec) if lockstep else 0,
             'min_topic_subscribers': n_rec,
         }, namespace=namespace, ends_run=True)
         nodes.start('reference', 'hydro_controllers.reference_node', {
             'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
-            'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec,
-            'use_sim_time': lockstep}, namespace=namespace)
+            'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec},
+            namespace=namespace)
         for c in initial:
             nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
                         controller_params(args, c['family'], c['id'], c.get('params_file', ''),
