@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 # parameter indices (must match params.VECTOR_FIELDS; tests/test_effects.py checks it)
 TH1, TH2, TH3, TH4, Q3, GRAV = 0, 1, 2, 3, 4, 5
@@ -446,18 +446,20 @@ def initial_state(x0, p, u0, out):
     out[DEFL_RATE] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def simulate_batch_history(x0, u_before, u, tau_ext, params, dt, nsub):
     """:func:`simulate_batch` with the commands before the start given: ``u_before`` (B, H),
     the H periods before period 0 (last column = the period just before; older periods hold
-    its first column). Only the transport_delay dead time looks at them."""
+    its first column). Only the transport_delay dead time looks at them. The batch members
+    are independent and run in parallel on the machine's cores (numba ``prange``), each with
+    its own work arrays, so the result is the same as one at a time."""
     nb = x0.shape[0]
     n = u.shape[1]
     h = dt / nsub
     out = np.empty((nb, n + 1, N_STATES))
-    work = np.empty((5, N_STATES))
-    s = np.empty(N_STATES)
-    for b in range(nb):
+    for b in prange(nb):
+        work = np.empty((5, N_STATES))
+        s = np.empty(N_STATES)
         p = params[b]
         delay = p[E_DELAY]
         n0, phi = _delay_split(delay, h) if delay > 0.0 else (0, 0.0)
