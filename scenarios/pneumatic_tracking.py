@@ -18,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from hydro_scenarios import pneumatic as pn
@@ -92,6 +93,13 @@ def main(argv=None) -> int:
         traj = make_trajectory(spec)
     except (ValueError, OSError, yaml.YAMLError) as exc:
         ap.error(f'--trajectory: {exc}')
+    duration = traj.duration if args.duration is None else args.duration
+    if named and not args.no_report and args.controller != 'excitation':
+        window = pn.evaluation_window(args.trajectory, np.arange(0.0, duration, 1.0 / args.rate))
+        if not window.any():
+            ap.error(f'--duration {duration:g} s ends before the evaluation window of '
+                     f'{args.trajectory} starts (the sine\'s one-period start-up ramp); '
+                     'give a longer --duration or --no-report')
     try:
         base = load_pneumatic_params(args.plant_params or None, preset=args.condition)
         chain = command_chain_of_file(args.plant_params or None)
@@ -115,7 +123,7 @@ def main(argv=None) -> int:
                                     sort_keys=False))
     run_args = argparse.Namespace(
         mode=args.mode, rate=args.rate,
-        duration=traj.duration if args.duration is None else args.duration, seed=args.seed,
+        duration=duration, seed=args.seed,
         plant_params=str(pfile), preset='', load=args.load,
         watchdog_periods=args.watchdog_periods, trajectory=json.dumps(spec),
         domain_id=args.domain_id)

@@ -152,3 +152,14 @@ def test_presliding_deflects_the_payload_the_encoder_reads():
     assert rigid.measure(0).position[0] == 0.0
     assert soft.payload_offset(0.1) == pytest.approx(60.0 / sigma0, abs=1e-9)
     assert soft.measure(int(0.1e9)).position[0] == pytest.approx(1e-5)   # 14.5 um -> 1 count
+
+
+def test_tracking_refuses_a_run_shorter_than_the_sine_ramp(tmp_path):
+    """A sine run that ends before its evaluation window (the one-period start-up ramp) has
+    no RMSE to report: a one-line error before any node starts, not a crash at the end."""
+    proc = subprocess.run([sys.executable, str(SCRIPT.parent / 'pneumatic_tracking.py'),
+                           '--controller', 'smcn', '--trajectory', 'sine_0.5Hz', '--duration',
+                           '2', '--out', str(tmp_path / 'short')], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and 'evaluation window' in proc.stderr
+    assert 'Traceback' not in proc.stderr and not (tmp_path / 'short').exists()
