@@ -88,9 +88,6 @@ def worst_gap(g: dict) -> float:
 # Effects the workflow does not name at their typical size from these 10 s, and why. Strict,
 # so a fix shows up as an XPASS failure to be turned into a plain test.
 WEAK_EVIDENCE = {
-    'backlash': 'a position-only effect: the encoder residual is dominated by slow structure '
-                '(correlation length ~1 s), so it counts ~10 independent samples and 0.006 rad '
-                '(4 encoder counts) of play does not pay for its parameter (delta BIC < 0)',
     'external_leakage': '5e-13 m^3/(s Pa) is a tiny flow (0.3 L/min at 100 bar); chamber A '
                         'explains it better by a 0.5 % lower extend valve gain (the '
                         're-calibration wins, delta BIC ~100)',

@@ -53,6 +53,7 @@ L2TIP, L3TIP = 34, 35                    # levers of a tip point mass (payload_m
 E_FC, E_FV, E_STRIBECK, E_VS, E_DFC = 36, 37, 38, 39, 40
 E_DEADZONE, E_HYSTERESIS, E_SATURATION, E_ASYMMETRY = 41, 42, 43, 44
 E_CIL, E_CEL, E_DELAY, E_BIAS, E_BACKLASH = 45, 46, 47, 48, 49
+BACKLASH_SPEED = 1e-3   # rad/s: below it a window start takes the reading as centred in the play
 E_COMPLIANCE, E_DAMPING, E_SHARE, E_PAYLOAD = 50, 51, 52, 53
 N_PARAMS = 54
 
@@ -428,13 +429,21 @@ def _history(u, u_before, b, s, nsub):
 def initial_state(x0, p, u0, out):
     """Full state from x0: a full N_STATES state is copied; a 4-entry x0 is a MEASUREMENT
     [position reading, q', pA, pB] of a machine with parameters p: q = reading -
-    sensor_bias, the reading kept, the spool at u0, the structure in quasi-static balance
+    sensor_bias (+- half the backlash gap when moving: the sensor lags), the reading kept, the spool at u0, the structure in quasi-static balance
     with the measured pressures (tau_k = J(q) F), no deflection rate."""
     if x0.shape[0] >= N_STATES:
         for i in range(N_STATES):
             out[i] = x0[i]
         return
     q = x0[0] - p[E_BIAS]
+    # backlash: a moving joint drags the sensor at the far edge of the play, so the reading
+    # lags the joint by half the gap in the direction of motion (at rest: centred)
+    r = 0.5 * p[E_BACKLASH]
+    if r > 0.0:
+        if x0[1] > BACKLASH_SPEED:
+            q += r
+        elif x0[1] < -BACKLASH_SPEED:
+            q -= r
     out[Q] = q
     out[QD] = x0[1]
     out[PA] = x0[2]
