@@ -88,9 +88,11 @@ def worst_gap(g: dict) -> float:
 # Effects the workflow does not name at their typical size from these 10 s, and why. Strict,
 # so a fix shows up as an XPASS failure to be turned into a plain test.
 WEAK_EVIDENCE = {
-    'external_leakage': '5e-13 m^3/(s Pa) is a tiny flow (0.3 L/min at 100 bar); chamber A '
-                        'explains it better by a 0.5 % lower extend valve gain (the '
-                        're-calibration wins, delta BIC ~100)',
+    'external_leakage': 'found at its size (5.0e-13 for 5e-13, delta BIC ~1000), but internal '
+                        'leakage explains the data as well (delta BIC within 2, reported as '
+                        'indistinguishable): with chamber B vented to tank, A -> B and '
+                        'A -> out drain chamber A alike, and their difference in pB (~3.5 '
+                        'mbar through the hose) is far below the 0.2 bar transducer noise',
 }
 
 
@@ -113,6 +115,19 @@ def test_each_hidden_effect_is_named_first_with_its_size(name):
     before, after = res['gap_before'], res['gap_after']
     k = max(('position', 'chamber_a_pressure'), key=lambda s: before[s] / max(after[s], 1e-12))
     assert after[k] <= 0.5 * before[k], (before, after)
+
+
+def test_indistinguishable_leakages_are_reported_as_such():
+    """Hidden external leakage: the workflow finds a chamber A leak of the right size and says
+    that internal and external leakage are not distinguishable with these signals."""
+    uni, _ = measured({'external_leakage': {'coefficient': 5e-13}})
+    res = diagnose(uni)
+    first = res['effects'][0]
+    leaks = {'internal_leakage', 'external_leakage'}
+    assert first.name in leaks
+    assert (leaks - {first.name}) <= set(first.alternatives), first.alternatives
+    assert first.values[0] == pytest.approx(5e-13, rel=0.3)
+    assert res['gap_after']['position'] < 0.5 * res['gap_before']['position']
 
 
 def test_null_case_names_nothing():

@@ -20,8 +20,9 @@ The workflow of issue 4, on a recording and a nominal model:
 4. add it to the model and re-calibrate it with the output-error tool (jointly with the base
    parameters), re-simulate;
 5. repeat while the best candidate lowers BIC by more than ``min_delta_bic`` (10: "very
-   strong" evidence in Kass & Raftery's scale) and the gap (NRMSE) of at least one signal by
-   more than ``min_gain`` (0.005); when nothing passes, "no significant missing effect".
+   strong" evidence in Kass & Raftery's scale) and the gap (NRMSE) of at least one signal
+   falls by ``min_gain`` (0.005) or to half; when nothing passes, "no significant missing
+   effect".
 
 A base-parameter correction that wins is applied as re-calibration, never reported as a
 missing effect, so a model whose parameters are merely off is re-calibrated, not augmented.
@@ -34,6 +35,10 @@ from typing import Callable
 
 import numpy as np
 from scipy.optimize import least_squares
+
+
+#: candidates whose BIC differ by less than this are reported as indistinguishable
+AMBIGUOUS_DELTA_BIC = 2.0
 
 
 @dataclass
@@ -50,6 +55,7 @@ class Candidate:
     ssr: float = math.inf
     ssr_signals: list[float] = field(default_factory=list)
     corr_lengths: list[int] = field(default_factory=list)
+    alternatives: list[str] = field(default_factory=list)   # as well supported (|dBIC| < 2)
     delta_bic: float = 0.0
     gap: dict = field(default_factory=dict)
 
@@ -153,6 +159,10 @@ class Diagnoser:
         for i in range(len(c.fields)):
             if lo[i] > 0 and hi[i] / lo[i] > 20:
                 axes.append(np.geomspace(lo[i], hi[i], grid))
+            elif i == 0 and lo[i] == 0 and hi[i] > 0:
+                # an effect's size from 0: real sizes span decades below the bound (a leakage
+                # of 5e-13 under a bound of 2e-11), so 0 and a log grid over three decades
+                axes.append(np.concatenate([[0.0], np.geomspace(hi[i] / 1000, hi[i], grid - 1)]))
             else:
                 axes.append(np.linspace(lo[i], hi[i], grid))
         if len(axes) > 1:
@@ -249,16 +259,23 @@ class Diagnoser:
                 scored.append(c)
             scored.sort(key=lambda c: -c.delta_bic)
             best = scored[0]
-            # improvement: the largest decrease of one signal's gap (NRMSE; an effect may live
-            # in one signal only, e.g. a sensor bias in the position)
+            # improvement: some signal's gap (NRMSE) falls by min_gain, or is halved (an effect
+            # may live in one signal only, e.g. a sensor bias in the position, and a small one
+            # in a signal the model already fits well)
             n = len(self.u)
-            gain = max((math.sqrt(s0 / n) - math.sqrt(s1 / n)
-                        for s0, s1 in zip(base_ssr, best.ssr_signals)), default=0.0)
+            gain = max((max((g0 - g1) / self.min_gain, 2.0 * (g0 - g1) / g0) if g0 > 0 else 0.0
+                        for g0, g1 in ((math.sqrt(s0 / n), math.sqrt(s1 / n))
+                                       for s0, s1 in zip(base_ssr, best.ssr_signals))),
+                       default=0.0)
             rounds.append({'signature': sig, 'ranking': [
                 {'name': c.name, 'kind': c.kind, 'delta_bic': c.delta_bic,
                  'parameters': dict(zip(c.param_names, c.values))} for c in scored]})
-            if best.delta_bic < self.min_delta_bic or gain < self.min_gain:
+            if best.delta_bic < self.min_delta_bic or gain < 1.0:
                 break
+            # candidates the data support as well (BIC within 2: "not worth more than a bare
+            # mention", Kass & Raftery 1995): the data cannot tell them from the best
+            best.alternatives = [c.name for c in scored[1:]
+                                 if best.delta_bic - c.delta_bic < AMBIGUOUS_DELTA_BIC]
             self.fixed_names += best.fields
             self.fixed_values += best.values
             self.fixed_bounds += best.bounds
@@ -277,4 +294,8 @@ def describe(c: Candidate) -> str:
     """A sentence a control engineer understands."""
     parts = [f'{n} {v:.3g} {u}'.strip() for n, v, u in zip(c.param_names, c.values, c.units)]
     what = c.name.replace('_', ' ')
-    return f'{what} on the {c.location}: ' + ', '.join(parts)
+    text = f'{what} on the {c.location}: ' + ', '.join(parts)
+    if c.alternatives:
+        text += (' (the data support ' + ', '.join(a.replace('_', ' ') for a in c.alternatives)
+                 + ' as well: not distinguishable with these signals)')
+    return text

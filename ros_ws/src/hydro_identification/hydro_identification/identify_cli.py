@@ -317,7 +317,8 @@ def cmd_diagnose(args) -> int:
                 'units': dict(zip(c.param_names, c.units)),
                 'evidence': {'delta_bic': c.delta_bic, 'criterion': 'BIC',
                              'effective_samples': res['n_eff']},
-                'gap_after_adding': c.gap, 'sentence': describe(c)} for c in found]
+                'gap_after_adding': c.gap, 'indistinguishable_from': c.alternatives,
+                'sentence': describe(c)} for c in found]
     recal = [{'name': c.name, 'parameters': dict(zip(c.param_names, c.values)),
               'delta_bic': c.delta_bic} for c in res['recalibrations']]
     report = {'model': model.name, 'recording': str(args.recording),
