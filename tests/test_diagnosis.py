@@ -153,20 +153,26 @@ def test_two_hidden_effects_both_named_larger_first():
     assert worst_gap(res['gap_after']) < 0.5 * worst_gap(res['gap_before'])
 
 
-def test_cli_on_a_recording_with_a_topic_map(tmp_path):
-    """End to end: the plant node with a hidden dead-zone, recorded over ROS 2; the recording
-    read through an explicit topic map; the report has the documented shape."""
+def deadzone_run(tmp_path, mode: str, rate: float, seed: int) -> None:
+    """12 s excitation run of the plant node (graph over DDS, recorded to tmp_path/run) of
+    a crane with a hidden 0.06 dead-zone."""
     from hydro_plants.paramfile import load_yaml, packaged_params
     from hydro_scenarios.crane import run_crane
     data = load_yaml(packaged_params('forestry_crane'))
     data['effects'] = {'valve_deadzone': {'width': 0.06}}
     true = tmp_path / 'true.yaml'
     true.write_text(yaml.safe_dump(data))
-    args = SimpleNamespace(duration=12.0, mode='lockstep', rate=1000.0, seed=1, preset='',
+    args = SimpleNamespace(duration=12.0, mode=mode, rate=rate, seed=seed, preset='',
                            plant_params=str(true), load='', trajectory='', watchdog_periods=10,
                            domain_id=None)
     run_crane(args, tmp_path / 'run', [{'family': 'excitation', 'id': 'excitation'}],
               quiet=True)
+
+
+def test_cli_on_a_recording_with_a_topic_map(tmp_path):
+    """End to end: the plant node with a hidden dead-zone, recorded over ROS 2; the recording
+    read through an explicit topic map; the report has the documented shape."""
+    deadzone_run(tmp_path, 'lockstep', 1000.0, seed=1)
     tmap = tmp_path / 'map.yaml'
     tmap.write_text(yaml.safe_dump({'signals': {
         'position': {'topic': '/crane/joint_states', 'field': 'position[0]'},
@@ -198,17 +204,7 @@ def test_cli_on_a_realtime_recording(tmp_path):
     processes on a shared 2-core machine keep far better than 1 kHz) of a crane with a hidden
     dead-zone, read through the default topics: the workflow knows the mode from the plant's
     status topic (command acts one tick later) and names the dead-zone first."""
-    from hydro_plants.paramfile import load_yaml, packaged_params
-    from hydro_scenarios.crane import run_crane
-    data = load_yaml(packaged_params('forestry_crane'))
-    data['effects'] = {'valve_deadzone': {'width': 0.06}}
-    true = tmp_path / 'true.yaml'
-    true.write_text(yaml.safe_dump(data))
-    args = SimpleNamespace(duration=12.0, mode='realtime', rate=500.0, seed=2, preset='',
-                           plant_params=str(true), load='', trajectory='', watchdog_periods=10,
-                           domain_id=None)
-    run_crane(args, tmp_path / 'run', [{'family': 'excitation', 'id': 'excitation'}],
-              quiet=True)
+    deadzone_run(tmp_path, 'realtime', 500.0, seed=2)
     out = tmp_path / 'diag'
     proc = subprocess.run([sys.executable, '-m', 'hydro_identification.identify_cli', 'diagnose',
                            '--recording', str(tmp_path / 'run' / 'bag'),

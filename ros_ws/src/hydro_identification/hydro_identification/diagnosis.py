@@ -134,6 +134,16 @@ class Diagnoser:
         n = len(self.u)
         return [max(10.0, n / max(1, int(L))) for L in lengths]
 
+    def improves(self, base_ssr: list[float], ssr: list[float]) -> bool:
+        """Some signal's gap (NRMSE = sqrt(SSR / n), residuals scaled by the signal's std)
+        falls by ``min_gain`` or to half."""
+        n = len(self.u)
+        for s0, s1 in zip(base_ssr, ssr):
+            g0, g1 = math.sqrt(s0 / n), math.sqrt(s1 / n)
+            if g0 - g1 >= self.min_gain or (g0 > 0 and g1 <= 0.5 * g0):
+                return True
+        return False
+
     def delta_bic(self, base_ssr: list[float], base_cl: list[int], ssr: list[float],
                   cl: list[int], k: int) -> float:
         """BIC(current model) - BIC(current model + candidate with ``k`` parameters)."""
@@ -262,15 +272,11 @@ class Diagnoser:
             # improvement: some signal's gap (NRMSE) falls by min_gain, or is halved (an effect
             # may live in one signal only, e.g. a sensor bias in the position, and a small one
             # in a signal the model already fits well)
-            n = len(self.u)
-            gain = max((max((g0 - g1) / self.min_gain, 2.0 * (g0 - g1) / g0) if g0 > 0 else 0.0
-                        for g0, g1 in ((math.sqrt(s0 / n), math.sqrt(s1 / n))
-                                       for s0, s1 in zip(base_ssr, best.ssr_signals))),
-                       default=0.0)
+            significant = self.improves(base_ssr, best.ssr_signals)
             rounds.append({'signature': sig, 'ranking': [
                 {'name': c.name, 'kind': c.kind, 'delta_bic': c.delta_bic,
                  'parameters': dict(zip(c.param_names, c.values))} for c in scored]})
-            if best.delta_bic < self.min_delta_bic or gain < 1.0:
+            if best.delta_bic < self.min_delta_bic or not significant:
                 break
             # candidates the data support as well (BIC within 2: "not worth more than a bare
             # mention", Kass & Raftery 1995): the data cannot tell them from the best

@@ -229,8 +229,8 @@ class _Reader:
             raise CdrError('bad sequence length')
         return [self.string() for _ in range(n)]
 
-    def doubles(self, count: int | None = None) -> list[float]:
-        n = self.u32() if count is None else count
+    def doubles(self) -> list[float]:
+        n = self.u32()
         if n == 0:
             return []
         if 8 * n > self.n:
@@ -353,16 +353,22 @@ def decode_fluid_pressure(buf: bytes) -> FluidPressureData:
     return _fast(_fluid_pressure_le, _fluid_pressure_any, buf)
 
 
-def _joint_state_le(buf) -> JointStateData:
+def _le_named_header(buf) -> tuple[int, str, list[str], int]:
+    """Header and a list of names (JointState.name, JointTrajectory.joint_names) ->
+    (stamp_ns, frame_id, names, offset after them, 4-aligned)."""
     sec, nsec, _ = _HEAD.unpack_from(buf, 4)
     frame, o = _le_string(buf, 12)
     o += (-(o - 4)) % 4
     names, o = _le_strings(buf, o)
-    o += (-(o - 4)) % 4
+    return sec * NS + nsec, frame, names, o + (-(o - 4)) % 4
+
+
+def _joint_state_le(buf) -> JointStateData:
+    stamp, frame, names, o = _le_named_header(buf)
     pos, o = _le_doubles(buf, o)
     vel, o = _le_doubles(buf, o)
     eff, o = _le_doubles(buf, o)
-    return JointStateData(sec * NS + nsec, frame, names, pos, vel, eff)
+    return JointStateData(stamp, frame, names, pos, vel, eff)
 
 
 def _joint_state_any(buf) -> JointStateData:
@@ -378,11 +384,7 @@ def decode_joint_state(buf: bytes) -> JointStateData:
 
 
 def _joint_trajectory_le(buf) -> JointTrajectoryData:
-    sec, nsec, _ = _HEAD.unpack_from(buf, 4)
-    frame, o = _le_string(buf, 12)
-    o += (-(o - 4)) % 4
-    names, o = _le_strings(buf, o)
-    o += (-(o - 4)) % 4
+    stamp, frame, names, o = _le_named_header(buf)
     n = _U32.unpack_from(buf, o)[0]
     if n > len(buf):
         raise CdrError('bad sequence length')
@@ -396,7 +398,7 @@ def _joint_trajectory_le(buf) -> JointTrajectoryData:
         s_, ns_ = _DUR.unpack_from(buf, o)
         o += 8
         points.append(TrajectoryPointData(pos, vel, acc, eff, s_ * NS + ns_))
-    return JointTrajectoryData(sec * NS + nsec, frame, names, points)
+    return JointTrajectoryData(stamp, frame, names, points)
 
 
 def _joint_trajectory_any(buf) -> JointTrajectoryData:

@@ -90,25 +90,6 @@ def reference_msg(now: Reference, preview: Reference, names) -> JointTrajectory:
     return msg
 
 
-class ReferenceMessage:
-    """A reusable two-point reference message (the reference node's hot path): :meth:`fill`
-    writes the values into the same message object, as :func:`reference_msg` lays them out."""
-
-    def __init__(self, names, preview_ns: int) -> None:
-        self.msg = JointTrajectory(joint_names=list(names))
-        self.msg.points = [JointTrajectoryPoint(), JointTrajectoryPoint(
-            time_from_start=Duration(sec=int(preview_ns // NS), nanosec=int(preview_ns % NS)))]
-
-    def fill(self, stamp_ns: int, now: tuple, preview: tuple) -> JointTrajectory:
-        """``now``/``preview``: (positions, velocities, accelerations) lists of floats."""
-        self.msg.header.stamp = to_time(stamp_ns)
-        for pt, (pos, vel, acc) in zip(self.msg.points, (now, preview)):
-            pt.positions = pos
-            pt.velocities = vel
-            pt.accelerations = acc
-        return self.msg
-
-
 def reference_from_points(stamp_ns: int, points) -> Reference:
     """The :class:`Reference` of a two-point reference: ``points`` are (positions, velocities,
     accelerations, time_from_start_ns) of the points at the stamp and one preview later."""
