@@ -152,7 +152,8 @@ def scan_mcap(path: Path | str) -> McapFileInfo:
     summary = _read_summary(path) if size else None
     if summary is not None and summary.statistics is not None and summary.channels:
         st = summary.statistics
-        counts = {cid: int(st.channel_message_counts.get(cid, 0)) for cid in summary.channels}
+        counts: dict[int, int] = {cid: int(st.channel_message_counts.get(cid, 0))
+                                  for cid in summary.channels}
         total = sum(counts.values())
         return McapFileInfo(
             path=path, size=size, complete=True, indexed=bool(summary.chunk_indexes),
@@ -164,7 +165,7 @@ def scan_mcap(path: Path | str) -> McapFileInfo:
 
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    counts: dict[int, int] = {}
+    counts = {}
     metadata: dict[str, dict[str, str]] = {}
     start = end = None
     complete = False
@@ -230,7 +231,7 @@ class _Decoder:
         from rosbags.typesys import Stores, get_typestore
         self._get_typestore, self._stores = get_typestore, Stores
         self._bag = get_typestore(Stores.EMPTY)
-        self._jazzy = None
+        self._jazzy: Any = None     # rosbags Typestore, made on first use
         self._known: set[str] = set()
         self._problems: dict[str, str] = {}
         for schema in schemas:
@@ -408,6 +409,7 @@ class Recording:
             return
         try:
             with open(info.path, 'rb') as f:
+                ch: Channel | None     # None: a message of a channel not (yet) seen
                 if info.indexed:
                     reader = SeekingReader(f, validate_crcs=True)
                     it = reader.iter_messages(topics=None if wanted is None else list(wanted),
@@ -440,7 +442,7 @@ class Recording:
     def decode(self, msgtype: str, data: bytes) -> Any:
         """Decode CDR ``data`` of type ``msgtype`` into a rosbags dataclass."""
         if self._decoder is None:
-            schemas = {}
+            schemas: dict[str, Schema] = {}
             for f in self.file_infos:
                 for s in f.schemas.values():
                     schemas.setdefault(s.name, s)

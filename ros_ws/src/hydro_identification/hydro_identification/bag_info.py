@@ -67,9 +67,12 @@ import time
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Hashable, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Hashable, Iterable, Sequence
 
 from .errors import RecordingError
+
+if TYPE_CHECKING:                # .bag (mcap, yaml) is imported where it is used
+    from .bag import McapFileInfo
 
 INDENT = 19                      # "The longest info field (Topics with Type:) plus one space."
 SERVICE_INDENT = INDENT + 2      # len('Service information: ')
@@ -522,6 +525,7 @@ def _file_services(file: Path, sizes: dict[str, int] | None) -> list[ServiceCoun
         warnings.simplefilter('ignore')
         rec = open_recording(file)
     seen: dict[str, tuple[ServiceCounts, set, set]] = {}
+    info: McapFileInfo | tuple[int, bytes, int] | None   # a file, then a service event
     for info in rec.file_infos:
         for t in _channel_entries(info):
             if is_service_event_topic(t.name, t.type) and t.name not in seen:

@@ -21,7 +21,7 @@ bad message instead of crashing.
 from __future__ import annotations
 
 import struct
-from typing import NamedTuple, Sequence
+from typing import Any, NamedTuple, Sequence
 
 NS = 1_000_000_000
 LE_HEADER = b'\x00\x01\x00\x00'
@@ -39,7 +39,8 @@ class _Layout:
     encoder as the bytes :meth:`build` returns."""
 
     def __init__(self) -> None:
-        self.items: list[tuple[str, object]] = []
+        # (kind, value): ('pad', byte count), ('var', struct code), ('const', bytes)
+        self.items: list[tuple[str, Any]] = []
         self.offset = 0
 
     def _pad(self, n: int) -> None:

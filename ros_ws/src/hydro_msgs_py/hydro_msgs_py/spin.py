@@ -66,8 +66,8 @@ class LeanSpinner:
     def __init__(self, node: Any, service_poll_s: float = SERVICE_POLL_S) -> None:
         self.node = node
         self.service_poll_s = service_poll_s
-        self._key = None
-        self._ws = None
+        self._key: tuple[int, int] | None = None
+        self._ws: Any = None          # rcl WaitSet (rclpy's C extension), built by _rebuild
         self._subs: list = []
         self._srvs: list = []
         self._table: dict = {}

@@ -79,7 +79,7 @@ class Reader:
             raise ParameterError(f'{self.source}: ' + '; '.join(self.errors))
 
 
-def parameter_batch(params: Any, cls: type, n_params: int,
+def parameter_batch(params: Any, cls: type[Any], n_params: int,
                     substeps: int | None = None) -> tuple[list | None, Any, int]:
     """(parameter sets or None, contiguous float64 vectors (B, n_params), RK4 substeps) of a
     model's ``params`` argument: one ``cls`` instance, a list of them (a batch), or an array
