@@ -1,9 +1,10 @@
 """Every crane controller family on the default manoeuvre, nominal and perturbed plant.
 
-Runs the in-process closed loop (:func:`hydro_controllers.closed_loop.run_closed_loop`, the
-lockstep protocol of the plant node) for each family with its packaged parameter file; the
-controller always uses the nominal model, the plant is the nominal parameter set or its
-'perturbed' preset (telescope 70 % out, outer boom moved, 130 kg logs: seed 000 Sect. 5).
+Runs the in-process closed loop (:func:`hydro_scenarios.inprocess.run_lockstep`, the
+lockstep protocol of the plant node, with the plant node's adapter) for each family with its
+packaged parameter file; the controller always uses the nominal model, the plant is the
+nominal parameter set or its 'perturbed' preset (telescope 70 % out, outer boom moved, 130 kg
+logs: seed 000 Sect. 5).
 Prints a markdown table (means over the pressure-noise seeds) that the README quotes:
 
     .venv/bin/python benchmarks/crane_controller_figures.py [--seeds 0 1 2] [--offsets 0 0.05]
@@ -24,12 +25,14 @@ import time
 
 import numpy as np
 
-from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
-from hydro_plants.sensors import CraneSensors
-from hydro_controllers.closed_loop import run_closed_loop
+from hydro_plants.machines import make_adapter
 from hydro_controllers.metrics import tracking_metrics
-from hydro_controllers.registry import FAMILIES, make_controller
-from hydro_controllers.trajectories import DEFAULT_SPECS, default_trajectory
+from hydro_controllers.registry import families, make_controller
+from hydro_controllers.trajectories import default_spec, default_trajectory
+from hydro_scenarios.inprocess import run_lockstep
+
+M = 'forestry_crane'
+FAMILIES = families(M)
 
 
 def run_family(family: str, preset: str, seed: int, offset: float = 0.0) -> dict[str, float]:
@@ -51,11 +54,10 @@ def run_family(family: str, preset: str, seed: int, offset: float = 0.0) -> dict
     dict
         :func:`hydro_controllers.metrics.tracking_metrics` of the run.
     """
-    params = load_crane_params(preset=preset)
-    traj = default_trajectory('forestry_crane')
-    run = run_closed_loop(ForestryCrane(params), CraneSensors.from_params(params, seed=seed),
-                          make_controller(family), traj, traj.duration,
-                          initial_position=traj.start + offset, diagnostics=False)
+    traj = default_trajectory(M)
+    adapter = make_adapter(M, params_file=None, preset=preset, control_period=1e-3, seed=seed)
+    run = run_lockstep(adapter, make_controller(family, machine=M), traj, traj.duration, 1000.0,
+                       initial_position=traj.start + offset)
     return tracking_metrics(run)
 
 
@@ -69,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--families', nargs='+', default=list(FAMILIES), choices=FAMILIES)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    print(f'Default manoeuvre: {DEFAULT_SPECS["forestry_crane"]}; means over pressure-noise '
+    print(f'Default manoeuvre: {default_spec(M)}; means over pressure-noise '
           f'seeds {args.seeds}; controllers on the nominal model.')
     for offset in args.offsets:
         print(f'\nInitial offset {offset:+.3f} rad:\n')
@@ -85,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
                       f'| {m["chattering"]:.2f} | {m["pressure_oscillation"] / 1e3:.1f} |',
                       flush=True)
     print(f'\n({len(args.families) * 2 * len(args.seeds) * len(args.offsets)} closed-loop runs of '
-          f'{default_trajectory().duration:.0f} s at 1 kHz in {time.perf_counter() - t0:.1f} s)',
+          f'{default_trajectory(M).duration:.0f} s at 1 kHz in {time.perf_counter() - t0:.1f} s)',
           file=sys.stderr)
     return 0
 

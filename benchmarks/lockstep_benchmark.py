@@ -107,10 +107,10 @@ def bench_scenario(tmp: Path, duration: float) -> dict:
 
 
 def bench_node_set(tmp: Path, periods: int, services: bool, tag: str) -> dict:
-    """The crane node set as ``hydro_scenarios.crane.run_machine`` starts it (recorder,
+    """The crane node set as ``hydro_scenarios.runs.run_machine`` starts it (recorder,
     plant, reference, smc1_sd; lockstep), with the nodes' parameter services on or off."""
     from types import SimpleNamespace
-    from hydro_scenarios.crane import controller_params
+    from hydro_scenarios.runs import controller_params
     run = tmp / f'nodes-{tag}'
     nodes = NodeSet(run, domain_id=next_domain())
     args = SimpleNamespace(mode='lockstep', rate=1000.0)
@@ -127,7 +127,7 @@ def bench_node_set(tmp: Path, periods: int, services: bool, tag: str) -> dict:
             'machine': 'forestry_crane', 'mode': 'lockstep', 'control_rate': 1000.0,
             'min_subscribers': 2, 'parameter_services': services}, namespace='/crane')
         nodes.start('controller_smc1_sd', 'hydro_controllers.controller_node',
-                    {**controller_params(args, 'smc1_sd', 'smc1_sd'),
+                    {**controller_params(args, 'smc1_sd', 'smc1_sd', machine='forestry_crane'),
                      'parameter_services': services},
                     namespace='/crane', node_name='controller_smc1_sd')
         nodes.wait(timeout=120 + periods / 100)
@@ -207,7 +207,6 @@ def print_services(e: dict) -> None:
 
 def bench_in_process(duration: float) -> dict:
     from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
-    from hydro_plants.sensors import CraneSensors
     p = load_crane_params()
     n = int(duration * 1000)
     u = 0.4 * np.sin(2 * np.pi * 0.3 * np.arange(n) * 1e-3)
@@ -222,16 +221,19 @@ def bench_in_process(duration: float) -> dict:
     batched = 64 * duration / (time.perf_counter() - t)
     out = {'open_loop_one_set_x_realtime': single, 'open_loop_batch64_x_realtime_per_set': batched}
     try:
-        from hydro_controllers.closed_loop import run_closed_loop
         from hydro_controllers.registry import make_controller
         from hydro_controllers.trajectories import default_trajectory
-        ctrl = make_controller('smc1_sd')
+        from hydro_plants.machines import make_adapter
+        from hydro_scenarios.inprocess import run_lockstep
+        m = 'forestry_crane'
+
+        def adapter():
+            return make_adapter(m, params_file=None, preset=None, control_period=1e-3, seed=0)
+        ctrl = make_controller('smc1_sd', machine=m)
         # the law's first call loads its compiled model terms (0.5-1 s): outside the timing
-        run_closed_loop(ForestryCrane(p), CraneSensors.from_params(p), ctrl,
-                        default_trajectory('forestry_crane'), 0.01)
+        run_lockstep(adapter(), ctrl, default_trajectory(m), 0.01, 1000.0)
         t = time.perf_counter()
-        run_closed_loop(ForestryCrane(p), CraneSensors.from_params(p), ctrl,
-                        default_trajectory('forestry_crane'), duration)
+        run_lockstep(adapter(), ctrl, default_trajectory(m), duration, 1000.0)
         out['closed_loop_smc1_sd_x_realtime'] = duration / (time.perf_counter() - t)
     except ImportError as exc:
         out['closed_loop_smc1_sd_x_realtime'] = f'unavailable: {exc}'

@@ -13,7 +13,8 @@ import argparse
 import json
 import sys
 
-from hydro_scenarios.crane import add_common_args, prepare_out, run_crane
+from hydro_scenarios.forestry_crane import MACHINE, run_crane
+from hydro_scenarios.runs import add_common_args, prepare_out
 from crane_tracking import FAMILIES
 from hydro_scenarios.orchestration import ScenarioError
 
@@ -24,13 +25,13 @@ def main(argv=None) -> int:
                                  epilog=__doc__.split('\n\n', 1)[1])
     ap.add_argument('--families', default=','.join(FAMILIES),
                     help=f'comma-separated families (default: all of {",".join(FAMILIES)})')
-    add_common_args(ap)
+    add_common_args(ap, MACHINE)
     args = ap.parse_args(argv)
     fams = [f.strip() for f in args.families.split(',') if f.strip()]
     bad = [f for f in fams if f not in FAMILIES]
     if bad or not fams:
         ap.error(f'unknown families {bad}; known: {FAMILIES}')
-    from hydro_identification.run_report import fmt, load_run, write_run_report
+    from hydro_scenarios.run_report import fmt, load_run, write_run_report
     try:
         out = prepare_out(args.out, 'crane-compare')
         rows = {}
@@ -41,7 +42,8 @@ def main(argv=None) -> int:
             run_crane(args, sub, [{'family': fam, 'id': fam}])
             rep = write_run_report(sub, {'title': f'forestry crane, {fam}', 'controller': fam,
                                          'mode': args.mode, 'duration_s': args.duration,
-                                         'preset': args.preset, 'seed': args.seed})
+                                         'preset': args.preset, 'seed': args.seed},
+                                   MACHINE)
             rows[fam] = rep['metrics']
     except ScenarioError as exc:
         print(f'scenario failed: {exc}', file=sys.stderr)
@@ -63,7 +65,7 @@ def main(argv=None) -> int:
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for fam in rows:
-        d = load_run(out / fam / 'bag')
+        d = load_run(out / fam / 'bag', MACHINE)
         a1.plot(d.t, 1e3 * (d.position - d.reference), lw=0.7, label=fam)
         a2.plot(d.t, d.command, lw=0.6, label=fam)
     a1.set(ylabel='error [mrad]', title=f'crane controllers, {args.preset}')

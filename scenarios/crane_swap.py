@@ -14,7 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hydro_scenarios.crane import add_common_args, prepare_out, run_crane
+from hydro_scenarios.forestry_crane import MACHINE, run_crane
+from hydro_scenarios.runs import add_common_args, prepare_out
 from crane_tracking import FAMILIES
 from hydro_scenarios.orchestration import ScenarioError
 
@@ -31,7 +32,7 @@ def main(argv=None) -> int:
                     help='periods the second controller computes in shadow first (default 50)')
     ap.add_argument('--start-delay', type=float, default=0.01,
                     help='wall seconds after the start before the second process is launched')
-    add_common_args(ap)
+    add_common_args(ap, MACHINE)
     args = ap.parse_args(argv)
     if args.first == args.second:
         ap.error('--first and --second must differ (the swap is told apart by controller id)')
@@ -43,12 +44,12 @@ def main(argv=None) -> int:
             {'family': args.first, 'id': args.first},
             {'family': args.second, 'id': args.second, 'activate_at': args.swap_at,
              'warmup': args.warmup, 'start_delay_s': args.start_delay}])
-        from hydro_identification.run_report import write_run_report
+        from hydro_scenarios.run_report import write_run_report
         rep = write_run_report(out, {
             'title': f'forestry crane, swap {args.first} -> {args.second}',
             'first': args.first, 'second': args.second, 'swap_at_s': args.swap_at,
             'mode': args.mode, 'duration_s': args.duration, 'preset': args.preset,
-            'seed': args.seed})
+            'seed': args.seed}, MACHINE)
         if not rep['swaps']:
             print('scenario failed: the second controller never took over (see logs/)',
                   file=sys.stderr)

@@ -14,7 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hydro_scenarios.crane import add_common_args, prepare_out, run_crane
+from hydro_scenarios.forestry_crane import MACHINE, run_crane
+from hydro_scenarios.runs import add_common_args, prepare_out
 from hydro_scenarios.orchestration import ScenarioError
 
 FAMILIES = ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
@@ -33,18 +34,18 @@ def main(argv=None) -> int:
     ap.add_argument('--controller-params', default='',
                     help='controller parameter file (default: the packaged one of the family)')
     ap.add_argument('--no-report', action='store_true', help='record only, skip report/plots')
-    add_common_args(ap)
+    add_common_args(ap, MACHINE)
     args = ap.parse_args(argv)
     try:
         out = prepare_out(args.out, f'crane-{args.controller}')
         run_crane(args, out, [{'family': args.controller, 'id': args.controller,
                                'params_file': args.controller_params}])
         if not args.no_report:
-            from hydro_identification.run_report import fmt, write_run_report
+            from hydro_scenarios.run_report import fmt, write_run_report
             rep = write_run_report(out, {
                 'title': f'forestry crane, {args.controller}', 'controller': args.controller,
                 'mode': args.mode, 'duration_s': args.duration, 'preset': args.preset,
-                'seed': args.seed, 'load': args.load or 'none', 'rate_hz': args.rate})
+                'seed': args.seed, 'load': args.load or 'none', 'rate_hz': args.rate}, MACHINE)
             m = rep['metrics']
             print(f"scenario: RMSE {fmt(m['rmse'], 1e3, 2)} mrad, max "
                   f"{fmt(m['max_error'], 1e3, 2)} mrad, chattering "

@@ -28,7 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-from hydro_scenarios import pneumatic as pn
+from hydro_scenarios.pneumatic_cylinder import experiment as pn
 from hydro_scenarios.orchestration import ScenarioError
 
 GRAPH_CASE = pn.Case('I', 'sine_0.5Hz', 'smcn')

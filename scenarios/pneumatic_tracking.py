@@ -7,7 +7,8 @@ separate processes on a reserved ROS domain (localhost discovery), runs one of t
 references in one of its six test conditions and writes the run folder: bag/ (rosbag2, MCAP),
 report.json, report.md, plots, logs/, params/ (the exact parameters every node ran with,
 including the plant parameter file of the condition), plant_summary.json. The report adds the
-paper's metric (RMSE, eq. 27, in mm over the evaluation window of hydro_scenarios.pneumatic).
+paper's metric (RMSE, eq. 27, in mm over the evaluation window of
+hydro_scenarios.pneumatic_cylinder.experiment).
 
 Exit codes: 0 done, 1 a node failed or the run was interrupted, 2 bad arguments.
 """
@@ -21,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from hydro_scenarios import pneumatic as pn
-from hydro_scenarios.crane import DURATION_HELP, positive_seconds, prepare_out, run_machine
+from hydro_scenarios.pneumatic_cylinder import experiment as pn
+from hydro_scenarios.runs import DURATION_HELP, positive_seconds, prepare_out, run_machine
 from hydro_scenarios.orchestration import ScenarioError
 
 CONDITIONS = ('horizontal_5.8kg', 'horizontal_10.8kg', 'horizontal_1.9kg', 'vertical_5.8kg',
@@ -83,8 +84,9 @@ def main(argv=None) -> int:
     from hydro_controllers.reference_node import load_trajectory_spec
     from hydro_controllers.trajectories import make_trajectory
     from hydro_plants.paramfile import ParameterError
-    from hydro_plants.machines import (command_chain_of_file, presliding_stiffness_of_file,
-                                       rig_effects_on)
+    from hydro_plants.pneumatic_cylinder.adapter import (command_chain_of_file,
+                                                         presliding_stiffness_of_file,
+                                                         rig_effects_on)
     from hydro_plants.pneumatic_cylinder import load_pneumatic_params
     named = args.trajectory in pn.TRAJECTORIES
     try:
@@ -131,7 +133,7 @@ def main(argv=None) -> int:
         run_machine(run_args, out, [{'family': args.controller, 'id': args.controller,
                                      'params_file': args.controller_params}], pn.MACHINE)
         if not args.no_report:
-            from hydro_identification.run_report import load_run, write_run_report
+            from hydro_scenarios.run_report import load_run, write_run_report
             rep = write_run_report(out, {
                 'title': f'pneumatic cylinder, {args.controller}', 'controller': args.controller,
                 'condition': args.condition, 'trajectory': args.trajectory if named else 'spec',

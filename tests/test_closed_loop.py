@@ -22,27 +22,33 @@ import numpy as np
 import pytest
 
 from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
-from hydro_plants.sensors import CraneSensors
-from hydro_controllers.closed_loop import run_closed_loop
+from hydro_plants.machines import make_adapter
 from hydro_controllers.metrics import (chattering_index, max_abs_error, pressure_oscillation,
                                        rmse, settling_band, settling_time, tracking_metrics)
-from hydro_controllers.registry import FAMILIES, make_controller
+from hydro_controllers.registry import families, make_controller
 from hydro_controllers.trajectories import Constant, default_trajectory
+from hydro_scenarios.inprocess import run_lockstep
 
+M = 'forestry_crane'
+FAMILIES = families(M)
 PRESETS = ('nominal', 'perturbed')
 _CACHE: dict = {}
+
+
+def crane(preset=None, seed=0, load=None):
+    return make_adapter(M, params_file=None, preset=preset, control_period=1e-3, seed=seed,
+                        load=load)
 
 
 def _run(family: str, preset: str, seed: int = 0, offset: float = 0.0, overrides=None,
          duration: float | None = None):
     key = (family, preset, seed, offset, repr(overrides), duration)
     if key not in _CACHE:
-        params = load_crane_params(preset=preset)
-        traj = default_trajectory()
-        _CACHE[key] = run_closed_loop(
-            ForestryCrane(params), CraneSensors.from_params(params, seed=seed),
-            make_controller(family, overrides=overrides), traj,
-            duration or traj.duration, initial_position=traj.start + offset)
+        traj = default_trajectory(M)
+        _CACHE[key] = run_lockstep(
+            crane(preset, seed), make_controller(family, machine=M, overrides=overrides), traj,
+            duration or traj.duration, 1000.0, diagnostics=True,
+            initial_position=traj.start + offset)
     return _CACHE[key]
 
 
@@ -78,49 +84,46 @@ def test_runner_follows_the_lockstep_protocol():
     """Command computed from the measurement at t_k is applied over [t_k, t_k+1): replaying
     the recorded commands open loop reproduces the recorded states exactly."""
     params = load_crane_params()
-    plant = ForestryCrane(params)
-    run = run_closed_loop(plant, CraneSensors.from_params(params, seed=1),
-                          make_controller('smc1_sd'), default_trajectory(), 1.5,
-                          initial_position=0.02)
+    run = run_lockstep(crane(seed=1), make_controller('smc1_sd', machine=M),
+                       default_trajectory(M), 1.5, 1000.0, diagnostics=True,
+                       initial_position=0.02)
     n = len(run['t'])
     assert n == 1500 and run['t'][1] - run['t'][0] == pytest.approx(1e-3)
-    assert run['q'][0] == 0.02 and run['ref'][0] == 0.0
+    assert run['true_position'][0] == 0.02 and run['reference'][0] == 0.0
     replay = ForestryCrane(params)
     x0 = replay.reset(0.02)
-    states = replay.simulate(run['u'], x0=x0)[0]
-    np.testing.assert_array_equal(states[:n, 0], run['q'])
-    np.testing.assert_array_equal(states[:n, 2], run['pA'])
+    states = replay.simulate(run['command'], x0=x0)[0]
+    np.testing.assert_array_equal(states[:n, 0], run['true_position'])
+    np.testing.assert_array_equal(states[:n, 2], run['true_chamber_a_pressure'])
     # measurements are the sensor model of the true state: quantised, within one count
     res = 2 * math.pi / params.encoder_counts_per_rev
-    assert np.all((run['q'] - run['q_meas'] >= 0) & (run['q'] - run['q_meas'] < res))
-    for key in ('u', 'pB', 'pA_meas', 'ref_jerk', 'error', 'diag_s', 'diag_qd_hat'):
+    d = run['true_position'] - run['position']
+    assert np.all((d >= 0) & (d < res))
+    for key in ('command', 'true_chamber_b_pressure', 'pressure_chamber_a', 'error', 'diag_s',
+                'diag_qd_hat'):
         assert len(run[key]) == n
 
 
-def test_runner_applies_the_load_and_checks_arguments():
-    params = load_crane_params()
+def test_runner_applies_the_load():
     traj = Constant(0.1)
-    base = run_closed_loop(ForestryCrane(params), CraneSensors.from_params(params),
-                           make_controller('pid'), traj, 1.0)
-    loaded = run_closed_loop(ForestryCrane(params), CraneSensors.from_params(params),
-                             make_controller('pid'), traj, 1.0,
-                             load=lambda t, x: -3000.0 if t >= 0.2 else 0.0)
-    assert loaded['tau_ext'][300] == -3000.0 and loaded['tau_ext'][100] == 0.0
+    base = run_lockstep(crane(), make_controller('pid', machine=M), traj, 1.0, 1000.0,
+                        initial_position=0.1)
+    loaded = run_lockstep(crane(load='step:torque=-3000,start=0.2'),
+                          make_controller('pid', machine=M), traj, 1.0, 1000.0,
+                          initial_position=0.1)
     # chamber A carries the extra 3 kN m (about 1 MPa through J AA), the boom dips and recovers
-    assert loaded['pA'][600] > base['pA'][600] + 0.5e6
-    assert loaded['q'][250] < base['q'][250]
-    assert abs(loaded['q'][-1] - 0.1) < 5e-3
-    with pytest.raises(ValueError, match='single plant'):
-        run_closed_loop(ForestryCrane([params, params]), CraneSensors.from_params(params),
-                        make_controller('pid'), traj, 1.0)
+    assert loaded['true_chamber_a_pressure'][600] > base['true_chamber_a_pressure'][600] + 0.5e6
+    assert loaded['true_position'][250] < base['true_position'][250]
+    assert abs(loaded['true_position'][-1] - 0.1) < 5e-3
+    assert np.array_equal(loaded['true_position'][:200], base['true_position'][:200])
 
 
 @pytest.mark.parametrize('preset', PRESETS)
 def test_estimator_velocity_in_closed_loop(preset):
     run = _run('smc1_sd', preset)
-    ev = run['diag_qd_hat'] - run['qd']
+    ev = run['diag_qd_hat'] - run['true_velocity']
     assert float(np.sqrt(np.mean(ev ** 2))) < 0.02          # rad/s
-    assert float(np.max(np.abs(run['diag_q_hat'] - run['q']))) < 2e-3
+    assert float(np.max(np.abs(run['diag_q_hat'] - run['true_position']))) < 2e-3
 
 
 # --- the paper's claims in simulation --------------------------------------------------------
@@ -128,7 +131,7 @@ def test_estimator_velocity_in_closed_loop(preset):
 @pytest.mark.parametrize('preset', PRESETS)
 def test_every_smc_family_tracks_better_than_pid(preset):
     pid = _metrics('pid', preset)
-    for family in FAMILIES[1:]:
+    for family in [f for f in FAMILIES if f != 'pid']:
         m = _metrics(family, preset)
         assert m['rmse'] < 0.2 * pid['rmse'], (family, m['rmse'], pid['rmse'])
         assert m['max_error'] < 0.3 * pid['max_error'], family

@@ -12,15 +12,18 @@ from hydro_msgs_py.domain import Measurement, Reference
 from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
 from hydro_plants.forestry_crane.model import acceleration, control_terms
 from hydro_plants.paramfile import packaged_params
-from hydro_plants.sensors import CraneSensors
+from hydro_plants.forestry_crane.sensors import CraneSensors
 from hydro_controllers.base import Controller, PeriodClock, sat, sgn
-from hydro_controllers.estimators import BoomStateEstimator, KinematicKalmanFilter
+from hydro_controllers.forestry_crane.estimators import BoomStateEstimator, KinematicKalmanFilter
 from hydro_controllers.pid import PidController, PidGains
-from hydro_controllers.registry import (FAMILIES, load_controller_config, make_controller,
+from hydro_controllers.registry import (families, load_controller_config, make_controller,
                                         packaged_params_file)
-from hydro_controllers.smc import (FirstOrderSmc, NominalCraneModel, SmcLimits,
+
+from hydro_controllers.forestry_crane.smc import (FirstOrderSmc, NominalCraneModel, SmcLimits,
                                    StateDependentFirstOrderSmc,
                                    StateDependentSuperTwistingSmc, SuperTwistingSmc)
+
+FAMILIES = families('forestry_crane')
 
 
 # --- fakes: a model with fixed f, gu and an estimator returning fixed estimates ----------------
@@ -243,8 +246,8 @@ def test_quasi_steady_chamber_b_has_zero_derivative():
 def test_every_family_builds_from_its_packaged_file():
     assert FAMILIES == ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
     for fam in FAMILIES:
-        assert packaged_params_file(fam).is_file()
-        c = make_controller(fam)
+        assert packaged_params_file(fam, machine='forestry_crane').is_file()
+        c = make_controller(fam, machine='forestry_crane')
         assert isinstance(c, Controller) and c.family == fam
         c.reset()
         u = c.update(0.0, Measurement(0, [0.0], pressures={'chamber_a': 2.6e6,
@@ -256,25 +259,25 @@ def test_every_family_builds_from_its_packaged_file():
 
 
 def test_overrides_and_nominal_file(tmp_path: Path):
-    c = make_controller('smc1', overrides={'gains': {'k': 7.0}})
+    c = make_controller('smc1', overrides={'gains': {'k': 7.0}}, machine='forestry_crane')
     assert c.k == 7.0 and c.lam == 18.0
     # a controller file naming its own nominal plant file (relative path) and preset
     plant_file = tmp_path / 'my_crane.yaml'
     plant_file.write_text(packaged_params('forestry_crane').read_text())
-    cfg = yaml.safe_load(packaged_params_file('smc1_sd').read_text())
+    cfg = yaml.safe_load(packaged_params_file('smc1_sd', machine='forestry_crane').read_text())
     cfg['nominal_model']['params_file'] = 'my_crane.yaml'
     cfg['nominal_model']['preset'] = 'perturbed'
     (tmp_path / 'ctrl.yaml').write_text(yaml.safe_dump(cfg))
-    c = make_controller('smc1_sd', tmp_path / 'ctrl.yaml')
+    c = make_controller('smc1_sd', tmp_path / 'ctrl.yaml', machine='forestry_crane')
     assert c.model.params.configuration.payload == 130.0
 
 
 def test_unknown_family_lists_known():
     with pytest.raises(ValueError) as exc:
-        make_controller('lqr')
+        make_controller('lqr', machine='forestry_crane')
     for fam in FAMILIES:
         assert fam in str(exc.value)
-    with pytest.raises(ValueError, match='known machines'):
+    with pytest.raises(ValueError, match='unknown machine .excavator.; installed'):
         make_controller('pid', machine='excavator')
 
 
@@ -284,33 +287,34 @@ def test_bad_files_list_every_problem(tmp_path: Path):
         'family': 'smc1', 'gains': {'lam': 'fast', 'k': -1.0, 'gamma': 2.0},
         'estimator': {'bias_noise': 1.0, 'colour': 'red'}, 'extra': 1}))
     with pytest.raises(ValueError) as exc:
-        make_controller('smc1', bad)
+        make_controller('smc1', bad, machine='forestry_crane')
     msg = str(exc.value)
     for part in ['gains.lam', 'not a number', 'gains.k', 'must be >= 0', 'gains.phi: missing',
                  'gains.gamma: unknown', 'estimator.colour', 'extra: unknown section']:
         assert part in msg, part
     with pytest.raises(ValueError, match='requested'):
-        make_controller('smc2', packaged_params_file('smc1'))
+        make_controller('smc2', packaged_params_file('smc1', machine='forestry_crane'),
+                        machine='forestry_crane')
     with pytest.raises(ValueError, match='does not exist'):
-        make_controller('pid', tmp_path / 'missing.yaml')
+        make_controller('pid', tmp_path / 'missing.yaml', machine='forestry_crane')
     (tmp_path / 'notyaml.yaml').write_text('gains: [1, 2\n')
     with pytest.raises(ValueError, match='not valid YAML'):
-        make_controller('pid', tmp_path / 'notyaml.yaml')
-    cfg = yaml.safe_load(packaged_params_file('smc2').read_text())
+        make_controller('pid', tmp_path / 'notyaml.yaml', machine='forestry_crane')
+    cfg = yaml.safe_load(packaged_params_file('smc2', machine='forestry_crane').read_text())
     cfg['nominal_model']['params_file'] = 'nowhere.yaml'
     (tmp_path / 'nominal.yaml').write_text(yaml.safe_dump(cfg))
     with pytest.raises(ValueError, match='nominal_model.params_file'):
-        make_controller('smc2', tmp_path / 'nominal.yaml')
+        make_controller('smc2', tmp_path / 'nominal.yaml', machine='forestry_crane')
 
 
 def test_config_reports_source_and_defaults():
-    cfg = load_controller_config('smc2_sd')
-    assert cfg['source'].endswith('forestry_crane_smc2_sd.yaml')
+    cfg = load_controller_config('smc2_sd', machine='forestry_crane')
+    assert cfg['source'].endswith('forestry_crane/params/smc2_sd.yaml')
     assert cfg['nominal_model']['params_file'] is None
     assert cfg['limits']['gu_min'] > 0
 
 
 def test_missing_pressures_give_a_clear_error():
-    c = make_controller('smc1')
+    c = make_controller('smc1', machine='forestry_crane')
     with pytest.raises(ValueError, match='chamber_a and chamber_b'):
         c.update(0.0, Measurement(0, [0.0]), Reference(0, [0.0], [0.0], [0.0], [0.0]))

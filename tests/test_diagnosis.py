@@ -24,7 +24,7 @@ from hydro_identification.diagnosis import Diagnoser
 from hydro_identification.models import ident_model
 from hydro_plants.effects import effects_for
 from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
-from hydro_plants.sensors import CraneSensors
+from hydro_plants.forestry_crane.sensors import CraneSensors
 
 DURATION = 10.0
 SCHEDULE = [ExcitationSegment(s.amplitude, s.frequency, DURATION / len(DEFAULT_SCHEDULE))
@@ -179,7 +179,7 @@ def deadzone_run(tmp_path, mode: str, rate: float, seed: int) -> None:
     """12 s excitation run of the plant node (graph over DDS, recorded to tmp_path/run) of
     a crane with a hidden 0.06 dead-zone."""
     from hydro_plants.paramfile import load_yaml, packaged_params
-    from hydro_scenarios.crane import run_crane
+    from hydro_scenarios.forestry_crane import run_crane
     data = load_yaml(packaged_params('forestry_crane'))
     data['effects'] = {'valve_deadzone': {'width': 0.06}}
     true = tmp_path / 'true.yaml'

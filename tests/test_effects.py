@@ -17,7 +17,8 @@ import pytest
 import yaml
 
 from hydro_plants.effects import (LIBRARY_NAMES, Effect, EffectParameter, effect_fields,
-                                  effects_for, measured_position, position_reading)
+                                  effects_for, position_reading)
+from hydro_plants.forestry_crane.effects import measured_position
 from hydro_plants.forestry_crane import ForestryCrane, kernels as k, load_crane_params
 from hydro_plants.forestry_crane.model import state_from_measurement
 from hydro_plants.forestry_crane.params import (INDEX, VECTOR_FIELDS, Configuration,
@@ -290,7 +291,7 @@ def test_sensor_bias_offsets_the_measured_position_only(P):
     assert np.array_equal(a[:, :4], b[:, :4])                     # physics untouched
     np.testing.assert_allclose(measured_position(b) - b[:, 0], off, atol=1e-12)
     np.testing.assert_allclose(measured_position(a) - a[:, 0], 0.0, atol=0)
-    from hydro_plants.sensors import CraneSensors
+    from hydro_plants.forestry_crane.sensors import CraneSensors
     eff = typical(P, 'sensor_bias')
     s = CraneSensors.from_params(eff, noise=False)
     q, _ = s.measure(b[500], eff.supply_pressure)
@@ -435,7 +436,7 @@ def test_bad_effects_sections_name_the_problem(tmp_path, effects, message):
 
 
 def test_plant_adapter_runs_with_effects_from_its_parameter_file(P, tmp_path):
-    from hydro_plants.machines import CraneAdapter
+    from hydro_plants.forestry_crane.adapter import CraneAdapter
     f = tmp_path / 'plant.yaml'
     d = P.with_effects({'sensor_bias': {'offset': 0.02},
                         'transport_delay': {'delay': 0.01}}).to_dict()

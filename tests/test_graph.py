@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from hydro_identification.bag import open_recording
-from hydro_identification.run_report import load_run
-from hydro_scenarios.crane import run_crane
+from hydro_scenarios.run_report import load_run
+from hydro_scenarios.forestry_crane import run_crane
 from hydro_scenarios.orchestration import NodeSet, ScenarioError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,7 +89,7 @@ def test_controller_swap_mid_run_leaves_no_gap(tmp_path):
     # the issue's bar: no gap longer than one period (a late answer to the first stamp, when
     # both controllers start together, costs at most one)
     assert summary['supervisor']['missed_periods'] <= 1
-    d = load_run(out / 'bag')
+    d = load_run(out / 'bag', 'forestry_crane')
     assert all(d.source), 'every period was answered by some controller'
     changes = [(t, a, b) for t, a, b in zip(d.t[1:], d.source[:-1], d.source[1:]) if a != b]
     assert len(changes) == 1
@@ -122,7 +122,7 @@ def test_watchdog_puts_valve_neutral_after_controller_is_killed(tmp_path):
     last_cmd = s['controllers']['pid']['last_stamp_s']
     # neutral exactly after the configured number of periods without a command
     assert trip['t'] == pytest.approx(last_cmd + 25e-3, abs=1.5e-3)
-    d = load_run(out / 'bag')
+    d = load_run(out / 'bag', 'forestry_crane')
     after = d.t > trip['t'] + 0.01
     assert after.sum() > 1000
     pa = d.pressures['chamber_a'][after]
@@ -185,7 +185,7 @@ def test_a_healthy_lockstep_run_misses_no_period_and_logs_cleanly(tmp_path):
     control-law call is made before it attaches), so a healthy run has no late command and no
     period without a command even with a short lockstep timeout; and the nodes shut down
     without logging to a context that is gone."""
-    from hydro_scenarios.crane import controller_params
+    from hydro_scenarios.runs import controller_params
     out = tmp_path / 'healthy'
     nodes = NodeSet(out)
     args = crane_args(duration=1.0)
@@ -199,7 +199,8 @@ def test_a_healthy_lockstep_run_misses_no_period_and_logs_cleanly(tmp_path):
         nodes.start('reference', 'hydro_controllers.reference_node', {'min_subscribers': 2},
                     namespace='/crane')
         nodes.start('controller_pid', 'hydro_controllers.controller_node',
-                    controller_params(args, 'smc1_sd', 'smc1_sd'), namespace='/crane',
+                    controller_params(args, 'smc1_sd', 'smc1_sd', machine='forestry_crane'),
+                    namespace='/crane',
                     node_name='controller_smc1_sd')
         nodes.wait(timeout=120)
     finally:
@@ -270,7 +271,7 @@ def test_occupied_run_folder_is_refused(tmp_path):
     (tmp_path / 'run').mkdir()
     (tmp_path / 'run' / 'keep.txt').write_text('precious')
     with pytest.raises(ScenarioError):
-        from hydro_scenarios.crane import prepare_out
+        from hydro_scenarios.runs import prepare_out
         prepare_out(tmp_path / 'run', 'x')
     assert (tmp_path / 'run' / 'keep.txt').read_text() == 'precious'
 
@@ -285,7 +286,7 @@ def test_realtime_swap_happens_at_the_run_time_asked(tmp_path):
         {'family': 'pid', 'id': 'pid'},
         {'family': 'smc1_sd', 'id': 'smc1_sd', 'activate_at': 6.0, 'warmup': 50,
          'start_delay_s': 4.0}], quiet=True)
-    d = load_run(out / 'bag')
+    d = load_run(out / 'bag', 'forestry_crane')
     firsts = [t for t, s in zip(d.t, d.source) if s == 'smc1_sd']
     assert firsts, 'the second controller never commanded'
     # the first answer at or after the claimed stamp (a tick is ~1 ms, late ones a few)

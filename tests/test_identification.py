@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from hydro_plants.forestry_crane import load_crane_params
-from hydro_scenarios.crane import run_crane
+from hydro_scenarios.forestry_crane import run_crane
 
 PY = sys.executable
 

@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 
 from hydro_msgs_py.domain import Measurement, Reference
-from hydro_controllers.pneumatic_smc import (BackwardDifference, LinearModelSmc,
+from hydro_controllers.pneumatic_cylinder.smc import (BackwardDifference, LinearModelSmc,
                                              NominalPneumaticModel, NonlinearModelSmc)
-from hydro_controllers.registry import (FAMILIES, FAMILIES_BY_MACHINE, load_controller_config,
-                                        make_controller)
-from hydro_controllers.trajectories import (DEFAULT_SPECS, default_trajectory, make_trajectory,
+from hydro_controllers.registry import families, load_controller_config, make_controller
+from hydro_controllers.trajectories import (default_spec, default_trajectory, make_trajectory,
                                             paper_sine_spec)
 from hydro_plants.pneumatic_cylinder import load_pneumatic_params
 
@@ -95,12 +94,12 @@ def test_valve_table_inversion_round_trip_and_clamp():
 
 
 def test_registry_keeps_the_crane_and_adds_the_pneumatic_families(tmp_path):
-    assert FAMILIES == ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
-    assert FAMILIES_BY_MACHINE[M] == ('smcl', 'smcn')
+    assert families('forestry_crane') == ('pid', 'smc1', 'smc1_sd', 'smc2', 'smc2_sd')
+    assert families(M) == ('smcl', 'smcn')
     with pytest.raises(ValueError, match='known families for pneumatic_cylinder: smcl, smcn'):
         make_controller('smc1', machine=M)
     with pytest.raises(ValueError, match='known families for forestry_crane'):
-        make_controller('smcl')
+        make_controller('smcl', machine='forestry_crane')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('family: smcl\nmachine: pneumatic_cylinder\nlinear_model: {n0: -1, d1: 1}\n'
                    'gains: {lam: 70, ks: x, phi: 4, extra: 1}\nbogus: 1\n')
@@ -126,7 +125,7 @@ def test_paper_references():
     starts = [s[0] for s in traj.segments]
     ends = [s[1] for s in traj.segments]
     assert np.diff(starts) - (np.array(ends[:-1]) - starts[:-1]) == pytest.approx([2.0] * 3)
-    assert DEFAULT_SPECS[M]['segments'][0] == {'acceleration': 0.63, 'omega': 6.3,
+    assert default_spec(M)['segments'][0] == {'acceleration': 0.63, 'omega': 6.3,
                                                'dwell_after': 2.0}
     with pytest.raises(ValueError, match='omega must be > 0'):
         make_trajectory({'type': 'cycloidal', 'start': 0,
@@ -140,7 +139,7 @@ def test_paper_references():
 @pytest.mark.parametrize('family,bound', [('smcl', 0.5), ('smcn', 0.4)])
 def test_nominal_sine_is_tracked_to_a_fraction_of_a_millimetre(family, bound):
     """Abstract: 0.5 Hz, 70 mm sine, 5.8 kg, horizontal: SMCN < 0.4 mm RMSE."""
-    from hydro_scenarios.pneumatic import Case, run_case_inprocess
+    from hydro_scenarios.pneumatic_cylinder.experiment import Case, run_case_inprocess
     r = run_case_inprocess(Case('I', 'sine_0.5Hz', family), seed=0)
     assert r['rmse_mm'] < bound
     run = r['run']

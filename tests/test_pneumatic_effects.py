@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from hydro_plants.effects import effect_fields, effects_for
-from hydro_plants.machines import PneumaticAdapter
+from hydro_plants.pneumatic_cylinder.adapter import PneumaticAdapter
 from hydro_plants.paramfile import ParameterError, load_yaml, packaged_params
 from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
 from hydro_plants.pneumatic_cylinder import kernels as k

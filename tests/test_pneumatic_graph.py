@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from hydro_identification.bag import open_recording
-from hydro_identification.run_report import load_run
-from hydro_scenarios import pneumatic as pn
-from hydro_scenarios.crane import run_machine
+from hydro_scenarios.run_report import load_run
+from hydro_scenarios.pneumatic_cylinder import experiment as pn
+from hydro_scenarios.runs import run_machine
 from hydro_scenarios.orchestration import NodeSet
 
 

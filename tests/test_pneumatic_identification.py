@@ -30,8 +30,8 @@ from hydro_identification.models import ident_model
 from hydro_plants.effects import effects_for
 from hydro_plants.paramfile import load_yaml, packaged_params
 from hydro_plants.pneumatic_cylinder import load_pneumatic_params
-from hydro_scenarios import pneumatic as pn
-from hydro_scenarios.crane import run_machine
+from hydro_scenarios.pneumatic_cylinder import experiment as pn
+from hydro_scenarios.runs import run_machine
 
 PY = sys.executable
 MACHINE = 'pneumatic_cylinder'
@@ -239,7 +239,7 @@ def inprocess_record(params, seed: int, duration: float = 8.0):
     (hydro_scenarios.inprocess, the same samples as the node graph), diagnosed against the
     packaged nominal model."""
     from hydro_controllers.trajectories import make_trajectory
-    from hydro_plants.machines import PneumaticAdapter
+    from hydro_plants.pneumatic_cylinder.adapter import PneumaticAdapter
     from hydro_scenarios.inprocess import run_lockstep
     model = ident_model(MACHINE)
     nominal = load_pneumatic_params()

@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from hydro_plants.machines import PneumaticAdapter, make_adapter
+from hydro_plants.machines import make_adapter
+from hydro_plants.pneumatic_cylinder.adapter import PneumaticAdapter
 from hydro_plants.paramfile import ParameterError
 from hydro_plants.pneumatic_cylinder import (PneumaticCylinder, PneumaticParams,
                                              linearised_coefficients, load_pneumatic_params)
 from hydro_plants.pneumatic_cylinder import kernels as k
 from hydro_plants.pneumatic_cylinder.model import null_pressures
 from hydro_plants.pneumatic_cylinder.valve import ValveTable, flow_function
-from hydro_plants.sensors import PneumaticSensors
+from hydro_plants.pneumatic_cylinder.sensors import PneumaticSensors
 
 PRESETS = ('horizontal_5.8kg', 'horizontal_10.8kg', 'horizontal_1.9kg', 'vertical_5.8kg',
            'vertical_10.8kg', 'vertical_1.9kg')

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from hydro_plants.paramfile import load_yaml, packaged_params
-from hydro_scenarios import pneumatic as pn
+from hydro_scenarios.pneumatic_cylinder import experiment as pn
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / 'scenarios' / 'pneumatic_tables.py'
@@ -134,7 +134,8 @@ def test_scenario_refuses_bad_arguments(tmp_path):
 def test_valve_command_chain_play_rounding_and_latency():
     """The rig's command chain of the packaged file: a 0.4 % play, 12-bit rounding, noise;
     the adapter holds the old command for the output latency."""
-    from hydro_plants.machines import PneumaticAdapter, command_chain_of_file, rig_effects_on
+    from hydro_plants.pneumatic_cylinder.adapter import (PneumaticAdapter, command_chain_of_file,
+                                                         rig_effects_on)
     from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
     packaged = command_chain_of_file(None)
     assert packaged.hysteresis == 0.004 and packaged.dac_bits == 12
@@ -171,7 +172,8 @@ def test_valve_command_chain_play_rounding_and_latency():
 def test_presliding_deflects_the_payload_the_encoder_reads():
     """Pre-sliding: a stuck slide pushed by 60 N (below the 83 N break-away) reads
     60 N / sigma0 further on; off (0) it reads the rigid stick of eq. (6)."""
-    from hydro_plants.machines import PneumaticAdapter, presliding_stiffness_of_file
+    from hydro_plants.pneumatic_cylinder.adapter import (PneumaticAdapter,
+                                                         presliding_stiffness_of_file)
     from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants
     sigma0 = presliding_stiffness_of_file(None)
     assert sigma0 == pytest.approx(83.0 / 20e-6, rel=0.01)     # 20 um at break-away

@@ -11,7 +11,7 @@ from types import SimpleNamespace
 import yaml
 
 from hydro_identification.bag import open_recording
-from hydro_scenarios.crane import run_crane
+from hydro_scenarios.forestry_crane import run_crane
 
 def crane_args(**kw):
     base = dict(duration=2.0, mode='lockstep', rate=1000.0, seed=0, preset='nominal',

@@ -13,7 +13,7 @@ import pytest
 
 from hydro_controllers import metrics
 from hydro_identification.recorder_node import Rosbag2McapWriter
-from hydro_identification.run_report import (join_reference, load_run, render_markdown,
+from hydro_scenarios.run_report import (join_reference, load_run, render_markdown,
                                              write_run_report)
 from hydro_msgs_py import cdr
 from hydro_msgs_py.interfaces import machine_interface
@@ -80,7 +80,7 @@ def _fake_run(run_dir: Path, realtime: bool, n: int = 2000, h_ns: int = 1_000_00
 @pytest.mark.parametrize('realtime', [False, True])
 def test_report_on_realtime_and_lockstep_stamps(tmp_path, realtime):
     _fake_run(tmp_path, realtime)
-    rep = write_run_report(tmp_path, {'title': 't', 'mode': 'x'})
+    rep = write_run_report(tmp_path, {'title': 't', 'mode': 'x'}, 'forestry_crane')
     m = rep['metrics']
     # every measurement after the first has a reference; the error is the known 1 mrad sine
     assert m['samples_with_reference'] >= m['samples'] - 1
@@ -125,9 +125,9 @@ def test_settling_verdicts():
 
 def test_report_without_any_reference_says_so(tmp_path):
     _fake_run(tmp_path, realtime=False, n=300)
-    d = load_run(tmp_path / 'bag')
+    d = load_run(tmp_path / 'bag', 'forestry_crane')
     d.reference[:] = np.nan
-    from hydro_identification.run_report import compute_metrics
+    from hydro_scenarios.run_report import compute_metrics
     m = compute_metrics(d)
     assert m['rmse'] is None and 'not available' in m['note']
     md = render_markdown({'metrics': m, 'scenario': {'title': 'x'}, 'machine': 'forestry_crane',
@@ -172,7 +172,7 @@ def test_rare_events_are_reported_beside_a_flapping_watchdog(tmp_path):
         flaps + [{'t': t0 + 0.1505, 'event': 'rejected_nonfinite', 'values': ['nan']}],
         key=lambda e: e['t'])
     (tmp_path / 'plant_summary.json').write_text(json.dumps(summary))
-    rep = write_run_report(tmp_path, {'title': 't'}, plots=False)
+    rep = write_run_report(tmp_path, {'title': 't'}, 'forestry_crane', plots=False)
     events = rep['plant']['events']
     assert [e['event'] for e in events].count('rejected_nonfinite') == 1
     assert len(events) == 21          # 5 first + 5 last of each watchdog kind, and the NaN

@@ -26,9 +26,9 @@ def test_duration_help_says_what_it_means_in_each_mode(script):
 def test_a_duration_without_an_end_is_refused(value):
     import argparse
 
-    from hydro_scenarios.crane import add_common_args
+    from hydro_scenarios.runs import add_common_args
     ap = argparse.ArgumentParser()
-    add_common_args(ap)
+    add_common_args(ap, 'forestry_crane')
     with pytest.raises(SystemExit) as exc:
         ap.parse_args(['--duration', value])
     assert exc.value.code == 2

@@ -134,7 +134,7 @@ def test_default_crane_manoeuvre():
     # lowering is slower than raising (the valve lowers ~3x slower at full opening)
     assert abs(s[:, 1].min()) < 0.4 * s[:, 1].max()
     assert 8.0 <= tr.duration <= 12.0
-    with pytest.raises(ValueError, match='known: forestry_crane'):
+    with pytest.raises(ValueError, match='installed: forestry_crane'):
         default_trajectory('excavator')
 
 

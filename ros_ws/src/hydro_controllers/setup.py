@@ -10,11 +10,12 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={package_name: ['params/*.yaml']},
+    package_data={package_name: ['*/params/*.yaml']},   # each machine's controller files
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/params', glob(package_name + '/params/*.yaml')),
+        *[('share/' + package_name + '/' + d[len(package_name) + 1:], glob(d + '/*.yaml'))
+          for d in sorted(glob(package_name + '/*/params'))],
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -26,6 +27,17 @@ setup(
         'console_scripts': [
             'controller_node = hydro_controllers.controller_node:main',
             'reference_node = hydro_controllers.reference_node:main',
+        ],
+        # the controller families of this package's machines, as plug-ins
+        # (<machine>.<family>; hydro_msgs_py.plugins)
+        'hydro.controller_families': [
+            'forestry_crane.pid = hydro_controllers.forestry_crane.families:PID',
+            'forestry_crane.smc1 = hydro_controllers.forestry_crane.families:SMC1',
+            'forestry_crane.smc1_sd = hydro_controllers.forestry_crane.families:SMC1_SD',
+            'forestry_crane.smc2 = hydro_controllers.forestry_crane.families:SMC2',
+            'forestry_crane.smc2_sd = hydro_controllers.forestry_crane.families:SMC2_SD',
+            'pneumatic_cylinder.smcl = hydro_controllers.pneumatic_cylinder.families:SMCL',
+            'pneumatic_cylinder.smcn = hydro_controllers.pneumatic_cylinder.families:SMCN',
         ],
     },
 )

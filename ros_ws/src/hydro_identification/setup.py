@@ -28,5 +28,11 @@ setup(
             'hydro-inspect = hydro_identification.inspect_cli:main',
             'hydro-identify = hydro_identification.identify_cli:main',
         ],
+        # the identification models of this package's machines, as plug-ins
+        # (hydro_msgs_py.plugins)
+        'hydro.identification_models': [
+            'forestry_crane = hydro_identification.forestry_crane.model:MODEL',
+            'pneumatic_cylinder = hydro_identification.pneumatic_cylinder.model:MODEL',
+        ],
     },
 )

@@ -41,23 +41,27 @@ from trajectory_msgs.msg import JointTrajectory
 
 from hydro_msgs_py import cdr, convert, lifecycle, node_params, qos
 from hydro_msgs_py.node_params import (Param, StartupParameterError, bad_parameter, integer,
-                                       number, one_line, read_parameters, text)
+                                       machine_parameter, number, one_line, read_parameters,
+                                       text)
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement, Reference
-from hydro_msgs_py.interfaces import MACHINES, default_control_rate, machine_interface
-from hydro_controllers.excitation import EXPERIMENTS, make_experiment
-from hydro_controllers.registry import FAMILIES_BY_MACHINE, make_controller
+from hydro_msgs_py import plugins
+from hydro_msgs_py.interfaces import default_control_rate, machine_interface
+from hydro_controllers.excitation import EXPERIMENTS, make_experiment, packaged_experiment_file
+from hydro_controllers.registry import make_controller
 
 NS = 1_000_000_000
 EXIT_BAD_PARAMS = 2
 
 
-def controller_parameters() -> dict[str, Param]:
+def controller_parameters(namespace: str = '') -> dict[str, Param]:
     """The controller node's parameters, in the order they are read."""
     return {
-        'machine': Param('forestry_crane', text(tuple(MACHINES)), 'machine whose topics it uses'),
-        'family': Param('smc1_sd', text(note="a controller family of the machine, e.g. 'pid'"),
-                        'controller family (or an identification experiment)'),
+        'machine': machine_parameter(namespace, 'machine whose topics it uses'),
+        'family': Param(lambda v: plugins.machine(v['machine']).default_family,
+                        text(note='a controller family of the machine'),
+                        "controller family (or an identification experiment); default: the "
+                        "machine's"),
         'params_file': Param('', text(note="a controller parameter file; empty = the family's"),
                              'controller parameter file (YAML)'),
         'mode': Param('lockstep', text(qos.MODES), 'lockstep or realtime (as the plant)'),
@@ -78,14 +82,14 @@ def controller_parameters() -> dict[str, Param]:
 
 def _controller_of(family: str, params_file: str, machine: str, period: float):
     if family in EXPERIMENTS:      # identification experiments (periodic valve inputs)
-        return make_experiment(family, params_file or None)
+        return make_experiment(family, params_file or packaged_experiment_file(machine, family))
     return make_controller(family, params_file or None, machine=machine, control_period=period)
 
 
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__('controller', start_parameter_services=False)
-        v = read_parameters(self, controller_parameters())
+        v = read_parameters(self, controller_parameters(self.get_namespace()))
         self.machine, self.family, self.mode = v['machine'], v['family'], v['mode']
         params_file = v['params_file']
         rate = v['control_rate']
@@ -94,7 +98,7 @@ class ControllerNode(Node):
         self.lead, self.min_cmd_subs = v['takeover_lead'], v['min_command_subscribers']
         self.mi = mi = machine_interface(self.machine)
         self.pressures = mi.control_pressures or mi.pressures
-        known = (*FAMILIES_BY_MACHINE[self.machine], *EXPERIMENTS)
+        known = (*plugins.family_names(self.machine), *EXPERIMENTS)
         if self.family not in known:
             raise bad_parameter('family', self.family,
                                 f'one of {", ".join(known)} (for {self.machine})')

@@ -63,13 +63,14 @@ EXPERIMENTS = ('excitation',)
 
 
 def packaged_experiment_file(machine: str, name: str = 'excitation'):
-    """The packaged experiment file ``params/<machine>_<name>.yaml`` of a machine whose
-    experiment is not the crane default (None when there is none): the pneumatic cylinder's
-    valve inputs are in V and its position in m."""
-    from importlib import resources
-    from pathlib import Path
-    path = Path(str(resources.files('hydro_controllers') / 'params' / f'{machine}_{name}.yaml'))
-    return path if path.exists() else None
+    """The packaged identification-experiment file of ``machine`` (what its plug-in names as
+    ``excitation``), or None when the machine uses the library default (the valve inputs
+    below, in the crane's units)."""
+    from hydro_msgs_py.plugins import machine as _machine, package_file
+    if name not in EXPERIMENTS:
+        raise ValueError(f'unknown experiment {name!r}; known: {EXPERIMENTS}')
+    ref = _machine(machine).excitation
+    return package_file(ref) if ref else None
 
 
 def make_experiment(name: str, params_file: str | None = None) -> PeriodicExcitation:

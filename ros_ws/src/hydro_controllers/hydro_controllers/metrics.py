@@ -250,35 +250,48 @@ def pressure_oscillation(t: np.ndarray, pressure: np.ndarray, f_low: float = 2.0
 
 
 def tracking_metrics(run: Mapping[str, np.ndarray], settle_from: float | None = None,
-                     band_fraction: float = 0.02) -> dict[str, float]:
+                     band_fraction: float = 0.02,
+                     pressure: str | None = None) -> dict[str, float]:
     """All metrics of one closed-loop run (the dict of
-    :func:`hydro_controllers.closed_loop.run_closed_loop`).
+    :func:`hydro_scenarios.inprocess.run_lockstep`), first joint and first command channel.
 
     Parameters
     ----------
     run:
-        Needs ``t``, ``q``, ``ref``, ``u``, ``pA``.
+        Needs ``t``, ``true_position`` (or ``position``), ``reference``, ``command`` and a
+        pressure ``true_<name>_pressure`` (or ``pressure_<name>``).
     settle_from:
         s, start of the settling-time measurement (default the run's start).
     band_fraction:
         Settling band as a fraction of the reference range.
+    pressure:
+        Name of the pressure whose oscillation is reported (default: the first in ``run``).
 
     Returns
     -------
     dict
-        ``rmse`` and ``max_error`` (rad), ``settling_time`` (s), ``chattering`` (1/s),
-        ``pressure_oscillation`` (Pa, chamber A, above 2 Hz).
+        ``rmse`` and ``max_error`` (of the true position, in its unit), ``settling_time``
+        (s), ``chattering`` (1/s), ``pressure_oscillation`` (Pa, above 2 Hz; nan without a
+        pressure).
     """
     t = np.asarray(run['t'])
-    e = np.asarray(run['q']) - np.asarray(run['ref'])
+    q = np.asarray(run['true_position'] if 'true_position' in run else run['position'])
+    ref = np.asarray(run['reference'])
+    e = q - ref
     dt = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    if pressure is None:
+        names = [k for k in run if k.startswith('true_') and k.endswith('_pressure')] or \
+            [k for k in run if k.startswith('pressure_')]
+        p = np.asarray(run[names[0]]) if names else None
+    else:
+        key = f'true_{pressure}_pressure'
+        p = np.asarray(run[key] if key in run else run[f'pressure_{pressure}'])
     return {
         'rmse': rmse(e),
         'max_error': max_abs_error(e),
-        'settling_time': settling_time(t, e, settling_band(run['ref'], band_fraction),
-                                       settle_from),
-        'chattering': chattering_index(run['u'], dt=dt),
-        'pressure_oscillation': pressure_oscillation(t, run['pA']),
+        'settling_time': settling_time(t, e, settling_band(ref, band_fraction), settle_from),
+        'chattering': chattering_index(run['command'], dt=dt),
+        'pressure_oscillation': pressure_oscillation(t, p) if p is not None else math.nan,
     }
 
 

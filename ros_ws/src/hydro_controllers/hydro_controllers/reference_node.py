@@ -30,20 +30,20 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from hydro_msgs_py import cdr, lifecycle, node_params, qos
-from hydro_msgs_py.node_params import (Param, StartupParameterError, integer, number, one_line,
-                                       read_parameters, text)
+from hydro_msgs_py.node_params import (Param, StartupParameterError, integer, machine_parameter,
+                                       number, one_line, read_parameters, text)
 from hydro_msgs_py.spin import LeanSpinner
-from hydro_msgs_py.interfaces import MACHINES, default_control_rate, machine_interface
+from hydro_msgs_py.interfaces import default_control_rate, machine_interface
 from hydro_controllers.trajectories import default_trajectory, make_trajectory
 
 NS = 1_000_000_000
 EXIT_BAD_PARAMS = 2
 
 
-def reference_parameters() -> dict[str, Param]:
+def reference_parameters(namespace: str = '') -> dict[str, Param]:
     """The reference node's parameters, in the order they are read."""
     return {
-        'machine': Param('forestry_crane', text(tuple(MACHINES)), 'machine whose topics it uses'),
+        'machine': machine_parameter(namespace, 'machine whose topics it uses'),
         'mode': Param('lockstep', text(qos.MODES), 'lockstep (driven by /clock) or realtime '
                       '(driven by the joint states)'),
         'control_rate': Param(lambda v: default_control_rate(v['machine']),
@@ -73,7 +73,7 @@ def load_trajectory_spec(text: str) -> dict | None:
 class ReferenceNode(Node):
     def __init__(self) -> None:
         super().__init__('reference', start_parameter_services=False)
-        v = read_parameters(self, reference_parameters())
+        v = read_parameters(self, reference_parameters(self.get_namespace()))
         self.machine, self.mode = v['machine'], v['mode']
         rate = v['control_rate']
         self.min_subs = v['min_subscribers']

@@ -436,25 +436,6 @@ def _segments(value: Any) -> list[tuple[float, float, float]]:
     return out
 
 
-# Default manoeuvre of each machine, as a spec (so it can be printed, stored in a report and
-# edited into a scenario file).
-DEFAULT_SPECS: dict[str, dict[str, Any]] = {
-    # Forestry crane boom: 1 s at rest at 0 rad, lift 0.4 rad in 1.6 s (peak 0.5 rad/s, about
-    # 70 % of the full-open raising speed), dwell 1.4 s, lower 0.4 rad in 5 s (peak 0.16 rad/s:
-    # the valve lowers about 3x slower than it raises, 0.22 rad/s full open), rest 1 s: 10 s.
-    'forestry_crane': {'type': 'cycloidal', 'start': 0.0, 't0': 1.0,
-                       'segments': [[0.4, 1.6, 1.4], [-0.4, 5.0, 1.0]]},
-    # Pneumatic cylinder: seed 001's multiple cycloidal trajectory (eqs. (23)-(26);
-    # docs/models/pneumatic_cylinder.md): moves of 100, 150, -250 and 3 mm from A = 0.63, 0.94,
-    # -1.58 [R], 0.21 m/s^2 and omega = 6.3, 6.3, 6.3 [R], 20.9 rad/s, each followed by a 2 s
-    # dwell, from -0.1 m after 1 s at rest [A]: 13.3 s.
-    'pneumatic_cylinder': {'type': 'cycloidal', 'start': -0.1, 't0': 1.0, 'segments': [
-        {'acceleration': 0.63, 'omega': 6.3, 'dwell_after': 2.0},
-        {'acceleration': 0.94, 'omega': 6.3, 'dwell_after': 2.0},
-        {'acceleration': -1.58, 'omega': 6.3, 'dwell_after': 2.0},
-        {'acceleration': 0.21, 'omega': 20.9, 'dwell_after': 2.0}]},
-}
-
 
 def paper_sine_spec(frequency: float, periods: float = 2.0) -> dict[str, Any]:
     """Seed 001's sine reference y_d = 0.070 sin(2 pi f t) m (Sect. V-A) as a spec: centred at
@@ -477,8 +458,9 @@ def paper_sine_spec(frequency: float, periods: float = 2.0) -> dict[str, Any]:
             'ramp_time': 1.0 / frequency, 'duration': (1.0 + periods) / frequency}
 
 
-def default_trajectory(machine: str = 'forestry_crane') -> Trajectory:
-    """The default manoeuvre of ``machine`` (see :data:`DEFAULT_SPECS`).
+def default_trajectory(machine: str) -> Trajectory:
+    """The default manoeuvre of ``machine``: the trajectory spec its plug-in declares
+    (:attr:`hydro_msgs_py.plugins.MachinePlugin.trajectory`).
 
     Parameters
     ----------
@@ -492,14 +474,19 @@ def default_trajectory(machine: str = 'forestry_crane') -> Trajectory:
     Raises
     ------
     ValueError
-        No default manoeuvre for ``machine``.
+        ``machine`` is not installed.
     """
-    if machine not in DEFAULT_SPECS:
-        raise ValueError(f'no default trajectory for machine {machine!r}; known: '
-                         f'{", ".join(sorted(DEFAULT_SPECS))}')
-    return make_trajectory(DEFAULT_SPECS[machine])
+    from hydro_msgs_py.plugins import machine as _machine
+    return make_trajectory(_machine(machine).trajectory)
+
+
+def default_spec(machine: str) -> dict[str, Any]:
+    """The default manoeuvre of ``machine`` as a spec (a copy)."""
+    import copy
+    from hydro_msgs_py.plugins import machine as _machine
+    return copy.deepcopy(_machine(machine).trajectory)
 
 
 __all__ = ['Trajectory', 'Constant', 'Sine', 'MultiCycloidal', 'MinimumJerk', 'JointSet',
-           'reference', 'make_trajectory', 'default_trajectory', 'DEFAULT_SPECS',
+           'reference', 'make_trajectory', 'default_trajectory', 'default_spec',
            'paper_sine_spec', 'TRAJECTORY_TYPES']

@@ -6,8 +6,9 @@
         --params OUT_DIR/params.yaml --out OUT_DIR2
     hydro-identify diagnose --recording RUN_DIR --model pneumatic_cylinder --out OUT_DIR3
 
-Models: forestry_crane (seed 000; its own procedure, --method paper, is the default) and
-pneumatic_cylinder (seed 001; output error, the default for a model without a procedure).
+Models: every installed machine with an identification model (plug-ins, ``--model`` lists
+them); a model's own procedure (``--method paper``, e.g. the crane's seed 000 Sect. 4.1) is
+the default where it has one, output error otherwise.
 
 ``fit`` writes ``OUT_DIR/params.yaml`` (a parameter file the plant node starts from:
 ``-p params_file:=OUT_DIR/params.yaml``), ``report.json``, ``report.md`` and plots of measured
@@ -25,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from hydro_identification import ident_report as rep
-from hydro_identification.models import MODELS, ident_model
+from hydro_identification.models import delay_signal, ident_model, model_names
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_NOT_EXCITING = 0, 1, 2, 3
 
@@ -64,18 +65,18 @@ def estimate_input_delay(model, params, cond, period, window, max_delay: int = 4
 
     In lockstep the plant applies the command answering stamp k over period k (delay 0); in
     realtime, and on real machines, it takes effect one or more periods later. The delay is
-    the shift of the recorded command that best explains chamber A's pressure with the given
-    parameters (simulation error over windows), tried from 0 to ``max_delay`` periods.
+    the shift of the recorded command that best explains the model's delay signal (a chamber
+    pressure: :func:`hydro_identification.models.delay_signal`) with the given parameters
+    (simulation error over windows), tried from 0 to ``max_delay`` periods.
     """
+    signal = delay_signal(model)
     costs = []
     for d in range(max_delay + 1):
         c = dict(cond, u=shift_input(cond['u'], d))
         sim = model.simulator(params, c, period, window)
         out = sim.simulate([], np.zeros((1, 0)))
-        meas = sim.measured({'chamber_a_pressure': cond['pa'], 'position': cond['q'],
-                             'chamber_b_pressure': cond['pb']})
-        costs.append(float(np.mean((out['chamber_a_pressure'][0]
-                                    - meas['chamber_a_pressure']) ** 2)))
+        meas = sim.measured(cond['measured'])
+        costs.append(float(np.mean((out[signal][0] - meas[signal]) ** 2)))
     return int(np.argmin(costs))
 
 
@@ -91,8 +92,7 @@ def input_delay(recording, model, params, cond, period, window) -> int:
 def simulate_all(model, params, cond, period, window):
     sim = model.simulator(params, cond, period, window)
     out = sim.simulate([], np.zeros((1, 0)))
-    measured = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
-                             'chamber_b_pressure': cond['pb']})
+    measured = sim.measured(cond['measured'])
     return sim, measured, {k: v[0] for k, v in out.items()}
 
 
@@ -148,8 +148,7 @@ def cmd_fit(args) -> int:
         # before the search: every estimate must be writable to the parameter file
         model.with_values(params, {n: model.param_value(params, n) for n in names})
         sim = model.simulator(params, cond, period, args.window)
-        meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
-                             'chamber_b_pressure': cond['pb']})
+        meas = sim.measured(cond['measured'])
         prob = OutputErrorProblem(sim, names, bounds, meas, progress=say)
         res = prob.fit(np.array([model.param_value(params, n) for n in names]),
                        popsize=args.popsize, maxiter=args.generations, seed=args.seed)
@@ -300,8 +299,7 @@ def cmd_diagnose(args) -> int:
     delay = 1 if mode == 'realtime' else 0   # the plant applies a realtime command one tick later
     cond['u'] = shift_input(cond['u'], delay)
     sim = model.simulator(params, cond, uni.period, args.window, burn_in_s=args.burn_in)
-    meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
-                         'chamber_b_pressure': cond['pb']})
+    meas = sim.measured(cond['measured'])
     if args.signals:
         keep = args.signals.split(',')
         meas = {k: v for k, v in meas.items() if k in keep}
@@ -378,7 +376,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument('--map', type=Path, default=None,
                        help='topic map YAML (which topic/field is which signal); our own '
                             'recordings need none')
-        p.add_argument('--model', required=True, choices=sorted(MODELS), help='model id')
+        p.add_argument('--model', required=True, choices=model_names(),
+                       help='model id (an installed machine)')
         p.add_argument('--params', type=Path, default=None,
                        help='parameter file (fit: the nominal start; validate: the one to test; '
                             'diagnose: the nominal model; default: the packaged file of --model)')
@@ -426,7 +425,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, 'window', None) == 0:
         args.window = None
-    from hydro_identification.crane_procedure import NotExcitingError
+    from hydro_identification.models import NotExcitingError
     from hydro_identification.errors import RecordingError
     from hydro_plants.paramfile import ParameterError
     user_errors = (UserError, RecordingError, ParameterError, KeyError, FileNotFoundError)

@@ -1,28 +1,30 @@
 """Machine models as identification sees them: signals, conditioning, simulation, files.
 
-One adapter per model id. The crane adapter also carries the paper's calibration procedure
-(seed 000 Sect. 4.1); every adapter supports the generic output-error estimator, which only
-needs a batch simulator and parameter names with bounds, and the diagnosis, which needs the
-machine's effects library (:func:`hydro_plants.effects.effects_for`) as candidates.
+Each machine's identification model is a plug-in (``hydro_identification/<machine>/model.py``,
+entry point ``<machine>`` of ``hydro.identification_models``, found by :func:`ident_model`).
+Every model supports the generic output-error estimator, which only needs a batch simulator
+and parameter names with bounds, and the diagnosis, which needs the machine's effects library
+(:func:`hydro_plants.effects.effects_for`) as candidates; a model may add its own calibration
+procedure (``procedure``, e.g. the crane's seed 000 Sect. 4.1).
 
-What an adapter provides (the tools know nothing else of a machine): ``name``, ``signals``
-(recorded signals, names of :func:`hydro_identification.signals.default_map`), ``outputs``,
-``units``, ``oe_defaults`` (output-error parameters and their bounds as multiples of the
-nominal value), ``recalibration`` (base parameters no effect represents), and
-``load_params``, ``write_params``, ``param_value``, ``with_values``, ``condition`` (a
-uniform record -> ``q, qd, pa, pb, u, states``), ``simulator`` (a
-:class:`~hydro_identification.simulators.WindowSimulator`) and ``candidates``.
+What a model provides (the tools know nothing else of a machine): ``name``, ``signals``
+(recorded signals, names of :func:`hydro_identification.signals.default_map`), ``outputs``
+(the signals simulation is compared with), ``units``, ``oe_defaults`` (output-error
+parameters and their bounds as multiples of the nominal value), ``recalibration`` (base
+parameters no effect represents), and ``load_params``, ``write_params``, ``param_value``,
+``with_values``, ``condition`` (a uniform record -> a dict with at least ``u`` (the commands),
+``states`` (window starts) and ``measured`` (output name -> measured series)), ``simulator``
+(a :class:`~hydro_identification.simulators.WindowSimulator`), ``candidates`` and optionally
+``procedure(params, cond, period, progress)`` and ``delay_signal`` (the output whose fit
+best shows when a command takes effect; default: the first pressure output, else the first
+output).
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
-from typing import Any, Callable
 
-import numpy as np
 import yaml
 
-from hydro_identification.simulators import WindowSimulator
 
 
 class EffectsCandidatesMixin:
@@ -53,191 +55,31 @@ class EffectsCandidatesMixin:
         return out
 
 
-class CraneIdentModel(EffectsCandidatesMixin):
-    """The forestry crane boom (hydro_plants.forestry_crane) for identification."""
-
-    name = 'forestry_crane'
-    signals = ('position', 'chamber_a_pressure', 'chamber_b_pressure', 'command')
-    outputs = ('position', 'chamber_a_pressure', 'chamber_b_pressure')
-    units = {'position': 'rad', 'chamber_a_pressure': 'Pa', 'chamber_b_pressure': 'Pa',
-             'command': '1'}
-    # generic output-error defaults: name -> (low, high) as multiples of the nominal value
-    oe_defaults = {'bulk_modulus': (0.4, 1.5), 'flow_gain_extend': (0.3, 3.0),
-                   'flow_gain_retract': (0.3, 3.0), 'coulomb': (0.0, 4.0),
-                   'viscous': (0.1, 4.0)}
-
-    def load_params(self, path: str | Path | None):
-        from hydro_plants.forestry_crane import load_crane_params
-        return load_crane_params(path)
-
-    def param_value(self, params, name: str) -> float:
-        from hydro_plants.forestry_crane.params import INDEX
-        return float(params.vector()[INDEX[name]])
-
-    def with_values(self, params, values: dict[str, float]):
-        rb = {k: v for k, v in values.items() if k in ('th1', 'th2', 'th3', 'th4')}
-        other = {k: v for k, v in values.items() if k not in rb}
-        if rb:
-            th = dict(zip(('th1', 'th2', 'th3', 'th4'), params.theta))
-            th.update(rb)
-            other['rigid_body'] = th
-        return params.replace(**other)
-
-    def condition(self, uni, params, smoother: str = 'rts') -> dict[str, np.ndarray]:
-        """q, q', q'' by the smoother; pA', pB' by Savitzky-Golay; states (N, 4)."""
-        from hydro_identification.conditioning import derivatives
-        h = uni.period
-        v = uni.values
-        res = 2 * math.pi / params.encoder_counts_per_rev
-        # an incremental encoder reports the lower edge of its count: centre it
-        q, qd, qdd = derivatives(v['position'] + 0.5 * res, h, method=smoother,
-                                 resolution=res)
-        pa, pa_dot, _ = derivatives(v['chamber_a_pressure'], h, method='savgol')
-        pb, pb_dot, _ = derivatives(v['chamber_b_pressure'], h, method='savgol')
-        u = np.clip(v['command'], -1.0, 1.0)
-        states = np.column_stack([q, qd, v['chamber_a_pressure'], v['chamber_b_pressure']])
-        return {'q': q, 'qd': qd, 'qdd': qdd, 'pa': v['chamber_a_pressure'], 'pa_dot': pa_dot,
-                'pb': v['chamber_b_pressure'], 'pb_dot': pb_dot, 'u': u, 'states': states}
-
-    def simulator(self, params, cond: dict, period: float, window_s: float | None,
-                  burn_in_s: float = 0.0):
-        from hydro_plants.forestry_crane import kernels as K
-        from hydro_plants.forestry_crane.params import INDEX
-        # windows start from measurements [reading, q', pA, pB]: the kernel turns them into
-        # full states with each candidate's own parameters (sensor bias, backlash, ...), and
-        # the simulated position is the sensor's reading, as measured
-        from hydro_plants.effects import measured_position
-        return WindowSimulator(
-            K.simulate_batch, params.vector(), INDEX, cond['states'], cond['u'], period,
-            params.substeps,
-            {'position': measured_position, 'chamber_a_pressure': lambda s: s[..., 2],
-             'chamber_b_pressure': lambda s: s[..., 3]}, window_s, burn_in_s=burn_in_s)
-
-    # base parameters whose error no effect of the library represents (re-calibration)
-    recalibration = {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))',
-                                                                             0.6, 1.5)}
-
-    def procedure(self, params, cond, period, progress: Callable[[str], None]):
-        from hydro_identification.crane_procedure import calibrate
-        return calibrate(params, cond, period, progress=progress)
-
-
-class PneumaticIdentModel(EffectsCandidatesMixin):
-    """The pneumatic rodless cylinder (hydro_plants.pneumatic_cylinder, seed 001).
-
-    Parameter names are those of the kernel's flat vector (``params.VECTOR_FIELDS``):
-    ``static_friction``, ``coulomb_friction``, ``viscous_friction`` (Fsf, Fcf, Cvf of eq. (6),
-    in the parameter set's orientation), ``max_conductance`` (Cmax, the valve's flow capacity)
-    and ``underlap`` (xi0) of (B8)-(B9), ... and the effect fields (``stribeck_friction.peak``).
-    Windows start from the measured state: the encoder position (centred on its count), the
-    smoothed velocity, both measured chamber pressures and the spool state that the recorded
-    commands give through the first-order spool lag.
-    """
-
-    name = 'pneumatic_cylinder'
-    signals = ('position', 'chamber_a_pressure', 'chamber_b_pressure', 'command')
-    outputs = ('position', 'chamber_a_pressure', 'chamber_b_pressure')
-    units = {'position': 'm', 'chamber_a_pressure': 'Pa', 'chamber_b_pressure': 'Pa',
-             'command': 'V'}
-    # output-error defaults: the friction of eq. (6) and the valve's capacity and underlap
-    oe_defaults = {'static_friction': (0.4, 2.0), 'coulomb_friction': (0.3, 2.0),
-                   'viscous_friction': (0.2, 4.0), 'max_conductance': (0.5, 2.0),
-                   'underlap': (0.3, 3.0)}
-    # base parameters whose error no effect of the library represents (re-calibration)
-    recalibration = {'max_conductance': ('m^3/(s Pa)', 0.6, 1.5), 'underlap': ('1', 0.5, 2.0)}
-    # friction entries of the vector are the file's values times the orientation / run factor
-    start_smoothing_s = 0.05
-    _friction = {'static_friction': 'static_friction', 'coulomb_friction': 'coulomb_friction',
-                 'viscous_friction': 'viscous_friction'}
-
-    def load_params(self, path: str | Path | None):
-        from hydro_plants.pneumatic_cylinder import load_pneumatic_params
-        return load_pneumatic_params(path)
-
-    def param_value(self, params, name: str) -> float:
-        from hydro_plants.pneumatic_cylinder.params import INDEX
-        return float(params.vector()[INDEX[name]])
-
-    def with_values(self, params, values: dict[str, float]):
-        """A parameter set with these vector entries (what a fit estimated); the friction
-        entries are divided by the orientation / run factor they carry in the vector."""
-        from hydro_plants.paramfile import ParameterError
-        from hydro_plants.pneumatic_cylinder.params import INDEX
-        changes: dict[str, float] = {}
-        for name, v in values.items():
-            if name not in INDEX:
-                raise KeyError(f'model {self.name} has no parameter {name!r}')
-            if name in self._friction:
-                changes[self._friction[name]] = float(v) / params.friction_scale
-            elif name == 'spool_rate':
-                changes['spool_bandwidth'] = float(v) / (2.0 * math.pi)
-            elif name == 'supply_pressure':
-                changes['supply_gauge'] = float(v) - params.atmosphere
-            elif name == 'moving_mass':
-                changes['carriage_mass'] = float(v) - params.configuration.payload
-            elif '.' in name or hasattr(params, name) and not isinstance(
-                    getattr(type(params), name, None), property):
-                changes[name] = float(v)
-            else:
-                raise ParameterError(f'{name} is derived from other parameters and cannot be '
-                                     'written to a parameter file; estimate those instead')
-        return params.replace(**changes)
-
-    def condition(self, uni, params, smoother: str = 'rts') -> dict[str, np.ndarray]:
-        """y, y', y'' by the smoother from the encoder; pa, pb as measured; u in V."""
-        from hydro_identification.conditioning import derivatives
-        h = uni.period
-        v = uni.values
-        res = params.encoder_resolution
-        # the encoder floors the position to its count: centre it
-        q, qd, qdd = derivatives(v['position'] + 0.5 * res, h, method=smoother,
-                                 resolution=res)
-        pa, pb = v['chamber_a_pressure'], v['chamber_b_pressure']
-        # window starts from smoothed pressures (cubic Savitzky-Golay over 50 ms, a third of
-        # the sensor noise): near the valve's null the chambers forget a start error only over
-        # ~1 s (the flow-pressure gain of the open-centre valve is small), so raw noisy starts
-        # would leave a pressure offset in each window that a parameter could fit
-        pa_s, pa_dot, _ = derivatives(pa, h, method='savgol', window_s=self.start_smoothing_s)
-        pb_s, pb_dot, _ = derivatives(pb, h, method='savgol', window_s=self.start_smoothing_s)
-        umax = params.command_range
-        u = np.clip(v['command'], -umax, umax)
-        states = np.column_stack([q, qd, pa_s, pb_s])
-        return {'q': q, 'qd': qd, 'qdd': qdd, 'pa': pa, 'pa_dot': pa_dot, 'pb': pb,
-                'pb_dot': pb_dot, 'u': u, 'states': states}
-
-    @staticmethod
-    def spool_states(u: np.ndarray, rate: float, period: float) -> np.ndarray:
-        """The spool position (V) at the start of every period from the commands: the exact
-        zero-order-hold solution of the first-order lag spool' = w (u - spool), w = ``rate``,
-        starting at rest at the first command; the command itself when w = 0."""
-        u = np.asarray(u, dtype=float)
-        if rate <= 0.0:
-            return u.copy()
-        a = math.exp(-rate * period)
-        s = np.empty_like(u)
-        s[0] = u[0]
-        for k in range(1, len(u)):
-            s[k] = u[k - 1] + (s[k - 1] - u[k - 1]) * a
-        return s
-
-    def simulator(self, params, cond: dict, period: float, window_s: float | None,
-                  burn_in_s: float = 0.0):
-        from hydro_plants.pneumatic_cylinder import kernels as K
-        from hydro_plants.pneumatic_cylinder.params import INDEX
-        spool = self.spool_states(cond['u'], params.spool_rate, period)
-        states = np.column_stack([cond['states'][:, :4], spool])
-        return WindowSimulator(
-            K.simulate_batch, params.vector(), INDEX, states, cond['u'], period,
-            params.substeps,
-            {'position': lambda s: s[..., 0], 'chamber_a_pressure': lambda s: s[..., 2],
-             'chamber_b_pressure': lambda s: s[..., 3]}, window_s, burn_in_s=burn_in_s)
-
-
-MODELS: dict[str, Any] = {'forestry_crane': CraneIdentModel(),
-                          'pneumatic_cylinder': PneumaticIdentModel()}
+class NotExcitingError(ValueError):
+    """The data do not excite some parameters enough to identify them."""
 
 
 def ident_model(name: str):
-    if name not in MODELS:
-        raise KeyError(f'unknown model {name!r}; known: {sorted(MODELS)}')
-    return MODELS[name]
+    """The identification model of the installed machine ``name`` (a KeyError listing the
+    known models otherwise)."""
+    from hydro_msgs_py.plugins import identification_model
+    return identification_model(name)
+
+
+def model_names() -> tuple[str, ...]:
+    """The machines with an installed identification model."""
+    from hydro_msgs_py.plugins import identification_names
+    return identification_names()
+
+
+def delay_signal(model) -> str:
+    """The output whose simulation error decides a recording's command delay."""
+    name = getattr(model, 'delay_signal', None)
+    if name:
+        return name
+    pressures = [o for o in model.outputs if o.endswith('_pressure')]
+    return pressures[0] if pressures else model.outputs[0]
+
+
+__all__ = ['EffectsCandidatesMixin', 'NotExcitingError', 'delay_signal', 'ident_model',
+           'model_names']

@@ -446,10 +446,11 @@ def default_map(machine: Any) -> TopicMap:
 
 
 def infer_machine(topics: Iterable[str]) -> str | None:
-    """The machine whose joint_states and command topics are among ``topics``, if one is."""
-    from hydro_msgs_py.interfaces import MACHINES
+    """The installed machine whose joint_states and command topics are among ``topics``, if
+    one is."""
+    from hydro_msgs_py.interfaces import installed_interfaces
     have = set(topics)
-    for name, mi in MACHINES.items():
+    for name, mi in installed_interfaces().items():
         if mi.joint_states in have and mi.command in have:
             return name
     return None

@@ -1,8 +1,9 @@
-"""Per-machine topic names, joint/actuator/pressure names and their units (REP-103, SI).
+"""A machine's topic interface: topic names, joint/actuator/pressure names and units (REP-103, SI).
 
-A machine's interface is fixed data: the plant node publishes exactly these topics, the
-controller and reference nodes subscribe to them, the recorder records them, and the README's
-topic table is generated from :func:`topic_table`.
+A machine's interface is fixed data, declared by its plug-in (``hydro_plants/<machine>/``,
+found through :mod:`hydro_msgs_py.plugins`): the plant node publishes exactly these topics,
+the controller and reference nodes subscribe to them, the recorder records them, and the
+README's topic table is checked against them.
 """
 from __future__ import annotations
 
@@ -79,44 +80,27 @@ class MachineInterface:
         return topics
 
 
-CRANE = MachineInterface(
-    machine='forestry_crane', namespace='/crane',
-    joints=('boom_lift',), joint_units=('rad',),
-    pressures=('chamber_a', 'chamber_b', 'supply'),
-    commands=('boom_valve',), command_units=('1 (spool, -1..1)',),
-    torque_frames=('boom_lift',),
-    control_pressures=('chamber_a', 'chamber_b'),
-)
-
-# Pneumatic rodless cylinder (seed 001, Ning & Bone): slide position in m, chamber pressures
-# absolute, the valve command u in V (+-2.5 V as the paper's u, amplified to 0-10 V on the rig),
-# 500 Hz as on the rig.
-PNEUMATIC = MachineInterface(
-    machine='pneumatic_cylinder', namespace='/pneumatic',
-    joints=('slide',), joint_units=('m',),
-    pressures=('chamber_a', 'chamber_b'),
-    commands=('valve',), command_units=('V (-2.5..2.5)',),
-    control_pressures=('chamber_a', 'chamber_b'),
-    control_rate=500.0,
-    pressure_reference='absolute',
-)
-
-MACHINES: dict[str, MachineInterface] = {CRANE.machine: CRANE, PNEUMATIC.machine: PNEUMATIC}
-
-
 def machine_interface(machine: str) -> MachineInterface:
-    """The interface of ``machine``; a clear error listing the known ids otherwise."""
-    try:
-        return MACHINES[machine]
-    except KeyError:
-        raise KeyError(f'unknown machine {machine!r}; known: {sorted(MACHINES)}') from None
+    """The interface of the installed machine ``machine`` (:mod:`hydro_msgs_py.plugins`); a
+    clear error listing the installed machines otherwise."""
+    from hydro_msgs_py.plugins import interface
+    return interface(machine)
+
+
+def installed_interfaces() -> dict[str, MachineInterface]:
+    """machine -> interface of every installed machine plug-in."""
+    from hydro_msgs_py.plugins import machines
+    return {name: plugin.interface for name, plugin in machines().items()}
 
 
 def default_control_rate(machine: str) -> float:
-    """The nodes' default control rate of ``machine`` (Hz): 1000 for unknown ids, so the
-    adapter, not this lookup, reports the unknown machine."""
-    mi = MACHINES.get(machine)
-    return mi.control_rate if mi is not None else 1000.0
+    """The nodes' default control rate of ``machine`` (Hz): 1000 for an unknown or empty id,
+    so the adapter, not this lookup, reports the unknown machine."""
+    from hydro_msgs_py.plugins import PluginError, interface
+    try:
+        return interface(machine).control_rate
+    except PluginError:
+        return 1000.0
 
 
 TYPES = {

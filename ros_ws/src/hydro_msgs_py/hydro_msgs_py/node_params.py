@@ -119,6 +119,19 @@ def text(choices: tuple[str, ...] | list[str] | None = None, note: str = '') -> 
     return Rule(what, convert)
 
 
+def machine_parameter(namespace: str, description: str) -> 'Param':
+    """The ``machine`` parameter of a node running in ``namespace``: one of the installed
+    machines (:mod:`hydro_msgs_py.plugins`); by default the machine whose namespace the node
+    runs in (``-r __ns:=/crane``), or the only installed one."""
+    from hydro_msgs_py.plugins import PluginError, default_machine, machine_names
+    try:
+        default = default_machine(namespace)
+    except PluginError:
+        default = ''
+    return Param(default, text(machine_names()),
+                 description + " (default: the machine of the node's namespace)")
+
+
 @dataclass(frozen=True)
 class Param:
     """A start-up parameter: ``default`` (or a function of the values read before it),

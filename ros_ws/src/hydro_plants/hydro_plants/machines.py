@@ -1,243 +1,42 @@
 """Machine adapters: everything the plant node needs of one machine, without ROS.
 
 An adapter owns the model object, the sensors and the external load, and turns the model's
-state into a :class:`~hydro_msgs_py.domain.Measurement`. The plant node is generic over
-adapters; adding a machine means adding an adapter here.
+state into a :class:`~hydro_msgs_py.domain.Measurement`. The plant node (and the in-process
+lockstep loop, :mod:`hydro_scenarios.inprocess`) is generic over adapters; a machine's adapter
+lives in its plug-in (``hydro_plants/<machine>/adapter.py``), named by its entry point of
+``hydro.machines`` (:mod:`hydro_msgs_py.plugins`).
+
+What an adapter provides (constructor ``(params_file, preset, control_period, seed, load=None,
+sensor_noise=True)``, ``params_file``/``preset`` empty or None for the packaged file as
+written):
+
+* ``machine`` (its id), ``interface`` (its :class:`~hydro_msgs_py.interfaces.MachineInterface`),
+  ``command_range`` ``(low, high)`` of every command channel, ``neutral`` (the safe command),
+  ``params`` (the parameter set) and ``model``;
+* ``measure(stamp_ns) -> Measurement``: what the sensors report now (position per joint,
+  effort per joint, pressures by the interface's names, torque per torque frame);
+* ``step(t, command, elapsed=None)``: integrate one control period (``elapsed`` s of wall
+  time in realtime) with ``command`` (one value per command channel) held;
+* ``true_state() -> dict[str, float]`` (the model's state by name, for tests and in-process
+  runs) and ``finite() -> bool``;
+* optionally ``reset(position)``: at rest at ``position`` (in-process runs).
 """
 from __future__ import annotations
 
-import math
 from typing import Any
 
-from hydro_msgs_py.domain import Measurement
-from hydro_msgs_py.interfaces import MachineInterface, machine_interface
-
-from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
-from hydro_plants.loads import make_load
-from hydro_plants.paramfile import load_yaml, packaged_params
-from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
-from hydro_plants.pneumatic_cylinder import kernels as _kernels
-from hydro_plants.pneumatic_cylinder.valve import CommandChainConstants, ValveCommandChain
-from hydro_plants.sensors import CraneSensors, PneumaticSensors
+from hydro_msgs_py.plugins import machine as _machine, machine_names
 
 
-class CraneAdapter:
-    """Forestry crane boom (seed 000) behind the plant node."""
-
-    machine = 'forestry_crane'
-    command_range = (-1.0, 1.0)
-    neutral = 0.0
-
-    def __init__(self, params_file: str | None, preset: str | None, control_period: float,
-                 seed: int, load: Any = None, sensor_noise: bool = True):
-        self.interface: MachineInterface = machine_interface(self.machine)
-        self.params = load_crane_params(params_file or None, preset or None)
-        self.model = ForestryCrane(self.params, control_period=control_period)
-        self.sensors = CraneSensors.from_params(self.params, seed=seed, noise=sensor_noise)
-        self.load = make_load(load)
-        self.model.reset()
-
-    def measure(self, stamp_ns: int) -> Measurement:
-        state = self.model.states[0]
-        q, pressures = self.sensors.measure(state, self.params.supply_pressure)
-        force, torque = self.model.force_torque()
-        return Measurement(stamp_ns=stamp_ns, position=[q], velocity=[], effort=[force],
-                           pressures=pressures, torque=[torque])
-
-    def step(self, t: float, command: list[float], elapsed: float | None = None) -> None:
-        """Integrate one period (``elapsed`` s of wall time in realtime, else the period)."""
-        tau = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        self.model.step_one(command[0], tau, elapsed)
-
-    def true_state(self) -> dict[str, float]:
-        s = self.model.states[0]
-        return {'position': float(s[0]), 'velocity': float(s[1]),
-                'chamber_a_pressure': float(s[2]), 'chamber_b_pressure': float(s[3])}
-
-    def finite(self) -> bool:
-        import numpy as np
-        return bool(np.all(np.isfinite(self.model.states)))
+def adapter_class(machine: str) -> Any:
+    """The adapter class of the installed machine ``machine``."""
+    return _machine(machine).adapter_class()
 
 
-class PneumaticAdapter:
-    """Pneumatic rodless cylinder (seed 001) behind the plant node.
-
-    The command is the valve voltage u (V, +-2.5); ``effort`` is the piston force
-    pa Aa - pb Ab (N); the external load's value is a force along the slide (N). When the
-    parameter file sets ``friction.test_to_test_std``, the run's friction factor is drawn from
-    ``seed`` (one "test" of the paper's repetitions); ``seed`` also seeds the pressure noise.
-
-    Rig effects outside eqs. (1)-(7), applied when the parameter file (``params_file``, the
-    packaged file when empty) sets ``rig_effects: true`` -- the packaged file does not: it is
-    the nominal model the identification tools know, and the Tables I-VI scenario switches
-    them on -- or when given as arguments:
-
-    The command passes through the rig's valve command chain
-    (:class:`~hydro_plants.pneumatic_cylinder.valve.ValveCommandChain`: DAC rounding,
-    electrical noise, spool hysteresis, output latency) of the file's ``valve_command``
-    section, or ``command_chain``, before the model integrates it.
-
-    Pre-sliding (``friction.presliding_stiffness`` of the file, or ``presliding_stiffness``;
-    0 = off): eq. (6) makes a stuck slide rigid, but the seals and
-    the guide of a real slide deflect elastically under the friction force before they break
-    away (Dahl; the bristle deflection of the LuGre model, steady state). The encoder reads the
-    payload, displaced from the friction contact the model integrates by
-    z = (Fr - Cvf y') / sigma0 (Fr of eq. (6): the holding force when stuck, Fcf sgn y' +
-    Cvf y' when sliding; the viscous part is lubricant shear, not deflection). Quasi-static:
-    the deflection's own dynamics (sigma0 on M, above 100 Hz) and energy are neglected.
-    """
-
-    machine = 'pneumatic_cylinder'
-    neutral = 0.0
-
-    def __init__(self, params_file: str | None, preset: str | None, control_period: float,
-                 seed: int, load: Any = None, sensor_noise: bool = True, params: Any = None,
-                 command_chain: CommandChainConstants | None = None,
-                 presliding_stiffness: float | None = None):
-        self.interface: MachineInterface = machine_interface(self.machine)
-        base = params if params is not None else load_pneumatic_params(params_file or None,
-                                                                       preset or None)
-        self.params = base.with_friction_factor(seed)
-        self.model = PneumaticCylinder(self.params, control_period=control_period)
-        umax = self.params.command_range
-        self.command_range = (-umax, umax)
-        self.sensors = PneumaticSensors.from_params(self.params, seed=seed, noise=sensor_noise)
-        self.load = make_load(load)
-        if command_chain is None or presliding_stiffness is None:
-            on = rig_effects_on(params_file or None)
-            if command_chain is None:
-                command_chain = (command_chain_of_file(params_file or None) if on
-                                 else CommandChainConstants())
-            if presliding_stiffness is None:
-                presliding_stiffness = (presliding_stiffness_of_file(params_file or None)
-                                        if on else 0.0)
-        self.presliding_stiffness = float(presliding_stiffness)
-        vec = self.model.vector[0]
-        self._vstick, self._fsf = float(vec[_kernels.VSTICK]), float(vec[_kernels.FSF])
-        self._fcf, self._cvf = float(vec[_kernels.FCF]), float(vec[_kernels.CVF])
-        self.chain = ValveCommandChain(command_chain, umax, seed=seed)
-        self.model.reset()
-        self._restart_chain()
-
-    def _restart_chain(self) -> None:
-        self.chain.reset(float(self.model.states[0][4]))   # the spool's holding command
-        self._spool_command = self.chain.spool_command
-        self._states = self.model.states
-        self._state, self._vector = self.model.states[0], self.model.vector[0]
-        h, n = self.model.control_period, self.model.substeps
-        tau = min(self.chain.constants.output_latency, h)
-        # the period split at the output latency, substeps as step_one would take them
-        self._split = ((tau, max(1, int(math.ceil(n * tau / h)))),
-                       (h - tau, max(1, int(math.ceil(n * (h - tau) / h)))))
-
-    def reset(self, position: float) -> None:
-        """At rest at ``position`` (m), held by the valve (in-process runs start here)."""
-        self.model.reset(position)
-        self._restart_chain()
-
-    def payload_offset(self, t: float) -> float:
-        """Pre-sliding deflection z (m) of the payload from the friction contact, now."""
-        if self.presliding_stiffness <= 0.0:
-            return 0.0
-        s = self.model.states[0]
-        p = self.model.vector[0]
-        v = float(s[1])
-        if abs(v) >= self._vstick:      # sliding: Fr - Cvf y' = Fcf sgn y' (eq. (6))
-            z = (self._fcf if v > 0.0 else -self._fcf) / self.presliding_stiffness
-        else:                           # stuck: the holding force, at most Fsf
-            f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-            fp = float(_kernels.piston_force(s, f, p))
-            fr = fp if abs(fp) <= self._fsf else (self._fsf if fp > 0.0 else -self._fsf)
-            z = (fr - self._cvf * v) / self.presliding_stiffness
-        # to whole nanometres: drops the rounding residue of a balanced force (1e-14 N at the
-        # valve-held rest), which would otherwise flip the encoder's floor at a count edge
-        return round(z, 9)
-
-    def measure(self, stamp_ns: int) -> Measurement:
-        offset = self.payload_offset(stamp_ns / 1e9) if self.presliding_stiffness > 0.0 else 0.0
-        y, pressures = self.sensors.measure(self.model.states[0], offset)
-        return Measurement(stamp_ns=stamp_ns, position=[y], velocity=[],
-                           effort=[self.model.piston_force()], pressures=pressures)
-
-    def _integrate(self, u: float, f: float, dt: float, nsub: int = 0) -> None:
-        """The model's step_one for a part of a period (u already clipped by the chain)."""
-        m = self.model
-        if nsub <= 0:
-            nsub = max(1, int(math.ceil(m.substeps * dt / m.control_period)))
-        if m.states is not self._states:        # the model was reset behind our back
-            self._states, self._state = m.states, m.states[0]
-        _kernels.rk4_period(self._state, u, f, self._vector, dt, nsub)
-        m.time += dt
-
-    def step(self, t: float, command: list[float], elapsed: float | None = None) -> None:
-        """Integrate one period (``elapsed`` s of wall time in realtime, else the period)."""
-        f = 0.0 if self.load is None else float(self.load(t, self.model.states)[0])
-        if not self.chain.active:
-            self.model.step_one(command[0], f, elapsed)
-            return
-        u = self.chain.apply(command[0])
-        latency = self.chain.constants.output_latency
-        if latency > 0.0:
-            # the previous command stays on the valve until the new one is output
-            if elapsed is None:
-                (tau, n1), (rest, n2) = self._split
-            else:
-                tau = min(latency, elapsed)
-                rest, n1, n2 = elapsed - tau, 0, 0
-            self._integrate(self._spool_command, f, tau, n1)
-            if rest > 0.0:
-                self._integrate(u, f, rest, n2)
-        else:
-            self.model.step_one(u, f, elapsed)
-        self._spool_command = u
-
-    def true_state(self) -> dict[str, float]:
-        s = self.model.states[0]
-        return {'position': float(s[0]), 'velocity': float(s[1]),
-                'chamber_a_pressure': float(s[2]), 'chamber_b_pressure': float(s[3])}
-
-    def finite(self) -> bool:
-        import numpy as np
-        return bool(np.all(np.isfinite(self.model.states)))
+def make_adapter(machine: str, **kwargs: Any) -> Any:
+    """A ready adapter of ``machine`` (a ValueError naming the installed machines when it is
+    not one)."""
+    return adapter_class(machine)(**kwargs)
 
 
-def rig_effects_on(params_file: str | None) -> bool:
-    """``rig_effects`` of a pneumatic parameter file (the packaged file when None): whether
-    the plant adapter applies the file's valve command chain and pre-sliding."""
-    path = packaged_params('pneumatic_cylinder') if not params_file else params_file
-    value = load_yaml(path).get('rig_effects', False)
-    if not isinstance(value, bool):
-        raise ValueError(f'{path}: rig_effects: {value!r} must be true or false')
-    return value
-
-
-def command_chain_of_file(params_file: str | None) -> CommandChainConstants:
-    """The ``valve_command`` section of a pneumatic parameter file (the packaged file when
-    None), as written (whether it is applied is ``rig_effects``); no section: all off."""
-    path = packaged_params('pneumatic_cylinder') if not params_file else params_file
-    return CommandChainConstants.from_dict(load_yaml(path).get('valve_command'), str(path))
-
-
-def presliding_stiffness_of_file(params_file: str | None) -> float:
-    """``friction.presliding_stiffness`` (N/m) of a pneumatic parameter file (the packaged
-    file when None), as written (whether it is applied is ``rig_effects``); 0 when absent
-    (rigid stick, eq. (6) as printed)."""
-    path = packaged_params('pneumatic_cylinder') if not params_file else params_file
-    value = (load_yaml(path).get('friction') or {}).get('presliding_stiffness', 0.0)
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        x = float('nan')
-    if not (x >= 0.0 and x < float('inf')):
-        raise ValueError(f'{path}: friction.presliding_stiffness: {value!r} must be a finite '
-                         'number >= 0')
-    return x
-
-
-ADAPTERS = {'forestry_crane': CraneAdapter, 'pneumatic_cylinder': PneumaticAdapter}
-
-
-def make_adapter(machine: str, **kwargs) -> CraneAdapter | PneumaticAdapter:
-    if machine not in ADAPTERS:
-        raise ValueError(f'unknown machine {machine!r}; known: {sorted(ADAPTERS)}')
-    return ADAPTERS[machine](**kwargs)
+__all__ = ['adapter_class', 'machine_names', 'make_adapter']

@@ -7,7 +7,6 @@ with its dotted path, so that a bad file never starts a plant.
 from __future__ import annotations
 
 import math
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -18,11 +17,13 @@ class ParameterError(ValueError):
     """A parameter file is missing, malformed or holds an invalid value."""
 
 
-def packaged_params(name: str) -> Path:
-    """Path of a parameter file shipped with hydro_plants (``params/<name>.yaml``)."""
-    path = Path(str(resources.files('hydro_plants') / 'params' / f'{name}.yaml'))
+def packaged_params(machine: str) -> Path:
+    """Path of the packaged parameter file of the installed machine ``machine`` (what its
+    plug-in names, :mod:`hydro_msgs_py.plugins`)."""
+    from hydro_msgs_py.plugins import machine as _machine
+    path = _machine(machine).packaged_params_file()
     if not path.exists():
-        raise ParameterError(f'no packaged parameter file {name!r} ({path})')
+        raise ParameterError(f'no packaged parameter file for {machine!r} ({path})')
     return path
 
 

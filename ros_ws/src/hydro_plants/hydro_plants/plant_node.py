@@ -59,10 +59,11 @@ from sensor_msgs.msg import FluidPressure, JointState
 from hydro_msgs_py import cdr, convert, lifecycle, node_params, qos
 from hydro_msgs_py.interfaces import default_control_rate
 from hydro_msgs_py.node_params import (Param, StartupParameterError, bad_parameter, boolean,
-                                       integer, number, one_line, read_parameters, text)
+                                       integer, machine_parameter, number, one_line,
+                                       read_parameters, text)
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_plants.loads import make_load
-from hydro_plants.machines import ADAPTERS, make_adapter
+from hydro_plants.machines import make_adapter
 from hydro_plants.paramfile import ParameterError
 from hydro_plants.supervision import CommandSupervisor, RealtimeSchedule, worth_logging
 
@@ -71,10 +72,10 @@ WARN_FIRST, WARN_EVERY = 5, 1000
 MAX_STEP_PERIODS = 10
 
 
-def plant_parameters() -> dict[str, Param]:
+def plant_parameters(namespace: str = '') -> dict[str, Param]:
     """The plant's parameters, in the order they are read."""
     return {
-        'machine': Param('forestry_crane', text(tuple(sorted(ADAPTERS))), 'machine model'),
+        'machine': machine_parameter(namespace, 'machine model'),
         'mode': Param('lockstep', text(qos.MODES),
                       'lockstep: the plant owns simulation time and waits for each command; '
                       'realtime: a wall-clock loop, the latest command held'),
@@ -119,7 +120,7 @@ class PlantNode(Node):
 
     def __init__(self) -> None:
         super().__init__('plant', start_parameter_services=False)
-        v = read_parameters(self, plant_parameters())
+        v = read_parameters(self, plant_parameters(self.get_namespace()))
         self.machine, self.mode = v['machine'], v['mode']
         self.rate, self.duration, self.seed = v['control_rate'], v['duration'], v['seed']
         self.watchdog_periods = v['watchdog_periods']

@@ -13,7 +13,8 @@ run, in the order the lockstep protocol runs them, without DDS:
   law answers neutral.
 
 With the same parameter file, seed, trajectory and controller file, a run here and a lockstep
-run of the node graph give the same samples (tests/test_pneumatic_graph.py checks it).
+run of the node graph give the same samples (tests/test_pneumatic_graph.py checks it). This
+is the one in-process loop of every machine.
 """
 from __future__ import annotations
 
@@ -41,7 +42,8 @@ def preview_reference(trajectory: Any, stamp_ns: int, preview_ns: int) -> Refere
 
 def run_lockstep(adapter: Any, controller: Any, trajectory: Any, duration: float,
                  control_rate: float, watchdog_periods: int = 10,
-                 diagnostics: bool = False) -> dict[str, np.ndarray]:
+                 diagnostics: bool = False,
+                 initial_position: float | None = None) -> dict[str, np.ndarray]:
     """Run ``controller`` against ``adapter`` on ``trajectory`` as the lockstep graph would.
 
     Parameters
@@ -61,20 +63,29 @@ def run_lockstep(adapter: Any, controller: Any, trajectory: Any, duration: float
         As the plant node's parameter.
     diagnostics:
         Record the controller's ``diagnostics()`` as ``diag_<name>``.
+    initial_position:
+        When given, the machine starts at rest there (``adapter.reset``), else where its
+        parameter file puts it (as the plant node).
 
     Returns
     -------
     dict of arrays, one entry per period (at t_k): ``t`` (s), ``position`` (measured, first
     joint), ``reference``, ``ref_velocity``, ``command`` (first channel, as integrated),
     ``true_<state>`` of the adapter's ``true_state()``, ``pressure_<name>`` (measured),
-    ``error`` = measured position - reference (what a recording of the graph gives).
+    ``error`` = measured position - reference (what a recording of the graph gives); with
+    several joints or command channels also ``position_<joint>``, ``reference_<joint>`` and
+    ``command_<channel>`` for each (by the interface's names).
     """
     period_ns = int(round(NS / control_rate))
     n = int(round(duration * control_rate))
     if n <= 0:
         raise ValueError(f'duration {duration} s is shorter than one control period')
+    if initial_position is not None:
+        adapter.reset(initial_position)
     lo, hi = adapter.command_range
-    n_cmd = len(adapter.interface.commands)
+    mi = adapter.interface
+    n_cmd = len(mi.commands)
+    multi_j, multi_c = len(mi.joints) > 1, n_cmd > 1
     sup = CommandSupervisor(n_cmd, lo, hi, adapter.neutral, watchdog_periods)
     controller.reset()
     neutral = [0.0] * n_cmd
@@ -103,6 +114,13 @@ def run_lockstep(adapter: Any, controller: Any, trajectory: Any, duration: float
         cols['reference'].append(ref.position[0])
         cols['ref_velocity'].append(ref.velocity[0])
         cols['command'].append(command[0])
+        if multi_j:
+            for j, name in enumerate(mi.joints):
+                cols.setdefault(f'position_{name}', []).append(meas.position[j])
+                cols.setdefault(f'reference_{name}', []).append(ref.position[j])
+        if multi_c:
+            for c, name in enumerate(mi.commands):
+                cols.setdefault(f'command_{name}', []).append(command[c])
         for name, value in meas.pressures.items():
             press.setdefault(name, []).append(value)
         if diag_fn is not None:

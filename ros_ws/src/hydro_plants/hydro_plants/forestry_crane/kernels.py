@@ -67,7 +67,7 @@ DEFL_RATE = 7    # deflection rate q' - psi' (rad/s, structural_compliance)
 N_STATES = 8
 N_PHYSICAL = 4   # a state with 4 columns is a measurement [q_reading, q', pA, pB]
 
-RIGID_COMPLIANCE = 1.0e-9   # = hydro_plants.effects.RIGID_COMPLIANCE
+RIGID_COMPLIANCE = 1.0e-9   # = hydro_plants.forestry_crane.effects.RIGID_COMPLIANCE
 
 
 @njit(cache=True)

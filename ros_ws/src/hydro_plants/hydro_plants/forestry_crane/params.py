@@ -19,10 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from hydro_plants.effects import EffectsMixin, effect_fields, read_effects
-from hydro_plants.paramfile import ParameterError, Reader, load_yaml, packaged_params
+from hydro_plants.effects import EffectsMixin, read_effects
+from hydro_plants.forestry_crane.effects import EFFECTS as _EFFECTS
+from hydro_plants.paramfile import ParameterError, Reader, load_yaml
 
 MACHINE = 'forestry_crane'
+PACKAGED_FILE = Path(__file__).with_name('forestry_crane.yaml')   # the packaged parameter file
+# flat-vector fields of the effect parameters, in catalogue order
+_EFFECT_FIELDS = tuple(p.field for e in _EFFECTS for p in e.parameters)
 
 # Order of the flat parameter vector used by the numba kernels (see model.py).
 VECTOR_FIELDS = (
@@ -37,8 +41,8 @@ VECTOR_FIELDS = (
     'end_stop_stiffness', 'end_stop_damping',
     # levers of a tip point mass (derived from links + telescope; used by payload_mass)
     'payload_lever_inner', 'payload_lever_outer',
-) + effect_fields(MACHINE)
-EFFECT_FIELDS = effect_fields(MACHINE)
+) + _EFFECT_FIELDS
+EFFECT_FIELDS = _EFFECT_FIELDS
 INDEX = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 
 
@@ -299,6 +303,6 @@ def _plain(value: Any) -> Any:
 def load_crane_params(path: str | Path | None = None, preset: str | None = None) -> CraneParams:
     """Load a crane parameter file (the packaged one when ``path`` is None), optionally in a
     configuration preset."""
-    path = packaged_params('forestry_crane') if path is None else Path(path)
+    path = PACKAGED_FILE if path is None else Path(path)
     params = CraneParams.from_dict(load_yaml(path), source=str(path))
     return params.with_preset(preset) if preset else params

@@ -46,11 +46,15 @@ from typing import Any
 
 import numpy as np
 
-from hydro_plants.effects import EffectsMixin, effect_fields, read_effects
-from hydro_plants.paramfile import ParameterError, Reader, load_yaml, packaged_params
+from hydro_plants.effects import EffectsMixin, read_effects
+from hydro_plants.pneumatic_cylinder.effects import EFFECTS as _EFFECTS
+from hydro_plants.paramfile import ParameterError, Reader, load_yaml
 from hydro_plants.pneumatic_cylinder.valve import ValveConstants
 
 MACHINE = 'pneumatic_cylinder'
+PACKAGED_FILE = Path(__file__).with_name('pneumatic_cylinder.yaml')   # the packaged parameter file
+# flat-vector fields of the effect parameters, in catalogue order
+_EFFECT_FIELDS = tuple(p.field for e in _EFFECTS for p in e.parameters)
 ORIENTATIONS = ('horizontal', 'vertical')
 
 # Order of the flat parameter vector used by the numba kernels (see kernels.py).
@@ -63,8 +67,8 @@ VECTOR_FIELDS = (
     'max_conductance', 'underlap', 'critical_ratio', 'reference_density', 'temp_ratio_sqrt',
     'laminar_ratio', 'end_stop_stiffness', 'end_stop_damping', 'pressure_floor',
     'spool_rate',
-) + effect_fields(MACHINE) + ('stribeck_velocity',)
-EFFECT_FIELDS = effect_fields(MACHINE)
+) + _EFFECT_FIELDS + ('stribeck_velocity',)
+EFFECT_FIELDS = _EFFECT_FIELDS
 INDEX = {name: i for i, name in enumerate(VECTOR_FIELDS)}
 
 
@@ -354,7 +358,7 @@ def load_pneumatic_params(path: str | Path | None = None,
                           preset: str | None = None) -> PneumaticParams:
     """Load a pneumatic cylinder parameter file (the packaged one when ``path`` is None),
     optionally in a configuration preset."""
-    path = packaged_params('pneumatic_cylinder') if path is None else Path(path)
+    path = PACKAGED_FILE if path is None else Path(path)
     params = PneumaticParams.from_dict(load_yaml(path), source=str(path))
     return params.with_preset(preset) if preset else params
 

@@ -398,9 +398,8 @@ _NOMINAL: dict[tuple, Any] = {}
 def _nominal_params(params_file: Path | None, preset: str | None) -> Any:
     """The nominal plant parameters of an SMCN file, read once per file version and preset
     (a table reproduction makes a controller per run)."""
-    from hydro_plants.paramfile import packaged_params
-    from hydro_plants.pneumatic_cylinder import load_pneumatic_params
-    path = Path(params_file) if params_file is not None else packaged_params(MACHINE)
+    from hydro_plants.pneumatic_cylinder.params import PACKAGED_FILE, load_pneumatic_params
+    path = Path(params_file) if params_file is not None else PACKAGED_FILE
     try:
         stamp = path.stat().st_mtime_ns
     except OSError:

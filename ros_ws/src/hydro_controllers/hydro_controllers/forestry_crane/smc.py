@@ -19,8 +19,9 @@ parameter file** (never the plant's true parameters). With e = q - q_d (A20):
   (A27)-(A28);
 * ``smc2_sd`` the same with al -> al0 + al1 |s|, be -> be0 + be1 |s| (A29) (seed eq. (48)).
 
-The signals q, q', q'' come from :class:`hydro_controllers.estimators.BoomStateEstimator`
-(Kalman filter driven by the model acceleration, seed Sect. 4). Practical points:
+The signals q, q', q'' come from
+:class:`hydro_controllers.forestry_crane.estimators.BoomStateEstimator` (Kalman filter driven
+by the model acceleration, seed Sect. 4). Practical points:
 
 * gu depends on the valve direction (K+ or K-): the law computes the required
   ``w = gu u`` first and divides by gu+ if w >= 0, by gu- otherwise (seed 000 eqs. (17)-(20));
@@ -51,7 +52,7 @@ from hydro_plants.forestry_crane.model import acceleration as _acceleration
 from hydro_plants.forestry_crane.model import control_terms as _control_terms
 from hydro_plants.forestry_crane.params import CraneParams
 from hydro_controllers.base import PeriodClock, sat
-from hydro_controllers.estimators import BoomStateEstimator
+from hydro_controllers.forestry_crane.estimators import BoomStateEstimator
 
 
 class NominalCraneModel:

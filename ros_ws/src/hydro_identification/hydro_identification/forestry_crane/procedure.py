@@ -31,6 +31,8 @@ from scipy.optimize import differential_evolution, least_squares
 from hydro_plants.forestry_crane import CraneParams
 from hydro_plants.forestry_crane import kernels as K
 
+from hydro_identification.models import NotExcitingError
+
 
 @dataclass
 class Estimate:
@@ -54,10 +56,6 @@ class CraneCalibration:
     estimates: dict[str, Estimate]
     steps: dict[str, dict] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
-
-
-class NotExcitingError(ValueError):
-    """The data do not excite some parameters enough to identify them."""
 
 
 def _ls(Y: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:

@@ -1,5 +1,5 @@
-"""The node set of one closed-loop run, shared by the crane scenarios (:func:`run_crane`) and,
-through :func:`run_machine`, by those of any other machine (the pneumatic cylinder).
+"""The node set of one closed-loop run of any installed machine (:func:`run_machine`), and the
+command-line arguments its scenario scripts share (:func:`add_common_args`).
 
 Starts recorder, plant, reference and controller(s) as separate processes (see
 :mod:`hydro_scenarios.orchestration`), waits for the plant to finish (it waits until its
@@ -22,10 +22,6 @@ from pathlib import Path
 from hydro_scenarios.orchestration import (NodeSet, ScenarioError, install_signal_handlers,
                                            last_progress)
 
-MACHINE = 'forestry_crane'
-NAMESPACE = '/crane'
-
-
 def default_run_dir(kind: str) -> Path:
     return Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-{kind}'
 
@@ -45,24 +41,35 @@ def positive_seconds(text: str) -> float:
     return value
 
 
-def add_common_args(ap: argparse.ArgumentParser) -> None:
-    ap.add_argument('--duration', type=positive_seconds, default=10.0,
-                    help=DURATION_HELP + ' (default 10)')
+def add_common_args(ap: argparse.ArgumentParser, machine: str) -> None:
+    """The arguments every closed-loop scenario of ``machine`` takes, with the machine's
+    defaults (its plug-in's control rate and ``scenario`` defaults: ``duration``,
+    ``preset``, ``preset_help``)."""
+    from hydro_msgs_py.plugins import machine as _machine
+    plugin = _machine(machine)
+    sc = plugin.scenario
+    duration = float(sc.get('duration', 10.0))
+    rate = plugin.interface.control_rate
+    ap.add_argument('--duration', type=positive_seconds, default=duration,
+                    help=DURATION_HELP + f' (default {duration:g})')
     ap.add_argument('--mode', choices=('lockstep', 'realtime'), default='lockstep',
                     help='lockstep: plant owns time, deterministic (default); realtime: '
                          'wall-clock loop at the control rate')
-    ap.add_argument('--rate', type=float, default=1000.0, help='control rate in Hz (default 1000)')
+    ap.add_argument('--rate', type=float, default=rate,
+                    help=f'control rate in Hz (default {rate:g})')
     ap.add_argument('--seed', type=int, default=0, help='sensor-noise seed (default 0)')
-    ap.add_argument('--preset', default='nominal',
-                    help="plant configuration preset: 'nominal' or 'perturbed' (telescope 70 %%, "
-                         "outer boom moved, 130 kg logs; the paper's perturbed test)")
+    ap.add_argument('--preset', default=sc.get('preset', ''),
+                    help=sc.get('preset_help', 'plant configuration preset of the parameter '
+                                               'file (default: as written)').replace('%', '%%'))
     ap.add_argument('--plant-params', default='',
-                    help='plant parameter file (default: the packaged forestry_crane.yaml)')
+                    help=f'plant parameter file (default: the packaged '
+                         f'{plugin.packaged_params_file().name})')
     ap.add_argument('--load', default='',
-                    help="external joint torque, e.g. 'step:torque=-3000,start=4' or "
-                         "'sine:amplitude=500,frequency=1' (N m, s, Hz)")
+                    help="external load on the joint, e.g. 'step:torque=-3000,start=4' or "
+                         "'sine:amplitude=500,frequency=1' (N m or N, s, Hz)")
     ap.add_argument('--trajectory', default='',
-                    help='trajectory spec (YAML/JSON text or file); default: the crane manoeuvre')
+                    help="trajectory spec (YAML/JSON text or file); default: the machine's "
+                         'manoeuvre')
     ap.add_argument('--watchdog-periods', type=int, default=10,
                     help='periods without a valid command before the valve goes neutral')
     ap.add_argument('--domain-id', type=int, default=None,
@@ -92,8 +99,7 @@ def stop_first(child, timeout: float = 15.0) -> None:
 
 
 def controller_params(args, family: str, controller_id: str, params_file: str = '',
-                      activate_at: float = -1.0, warmup: int = 0,
-                      machine: str = MACHINE) -> dict:
+                      activate_at: float = -1.0, warmup: int = 0, *, machine: str) -> dict:
     # no use_sim_time for controllers and the reference: they work on message stamps only, and
     # a time source would run a Python /clock callback every period on the loop's critical path
     return {'machine': machine, 'family': family, 'params_file': params_file,
@@ -102,23 +108,15 @@ def controller_params(args, family: str, controller_id: str, params_file: str = 
             'min_command_subscribers': 2}
 
 
-def run_crane(args, out: Path, controllers: list[dict], record: bool = True,
-              quiet: bool = False, on_progress=None) -> dict:
-    """Run one crane node set. ``controllers``: list of dicts with keys family, id and
-    optionally params_file, activate_at, warmup, start_delay_s (wall seconds after the run
-    starts; for swap-in controllers). ``on_progress(nodes, t)`` is called with the simulated
-    time the plant last reported (fault injection in tests, custom monitoring). Returns the
-    plant summary."""
-    return run_machine(args, out, controllers, MACHINE, record=record, quiet=quiet,
-                       on_progress=on_progress)
-
-
 def run_machine(args, out: Path, controllers: list[dict], machine: str, record: bool = True,
                 quiet: bool = False, on_progress=None) -> dict:
-    """Run one closed-loop node set of ``machine`` (recorder, plant, reference, controllers),
-    as :func:`run_crane` describes; the namespace is the machine's (hydro_msgs_py). ``args``
-    needs mode, rate, duration, seed, plant_params, preset, load, watchdog_periods,
-    trajectory, domain_id."""
+    """Run one closed-loop node set of ``machine`` (recorder, plant, reference, controllers)
+    in the machine's namespace; returns the plant summary. ``controllers``: list of dicts with
+    keys family, id and optionally params_file, activate_at, warmup, start_delay_s (wall
+    seconds after the run starts; for swap-in controllers). ``on_progress(nodes, t)`` is called
+    with the simulated time the plant last reported (fault injection in tests, custom
+    monitoring). ``args`` needs mode, rate, duration, seed, plant_params, preset, load,
+    watchdog_periods, trajectory, domain_id."""
     from hydro_msgs_py.interfaces import machine_interface
     namespace = machine_interface(machine).namespace
     nodes = NodeSet(out, domain_id=args.domain_id)

@@ -125,9 +125,9 @@ def all_cases(tables: tuple[str, ...] = TABLE_IDS) -> list[Case]:
 def trajectory_spec(name: str) -> dict[str, Any]:
     """The reference of a trajectory id: the paper's 70 mm sines (C3 ramp over the first
     period, then two periods) or its multiple cycloidal trajectory."""
-    from hydro_controllers.trajectories import DEFAULT_SPECS, paper_sine_spec
+    from hydro_controllers.trajectories import default_spec, paper_sine_spec
     if name == 'cycloidal':
-        return DEFAULT_SPECS[MACHINE]
+        return default_spec(MACHINE)
     if name.startswith('sine_') and name.endswith('Hz'):
         return paper_sine_spec(float(name[5:-2]))
     raise ValueError(f'unknown trajectory {name!r}; known: {", ".join(TRAJECTORIES)}')
@@ -162,7 +162,8 @@ _RIGS: dict[str, Rig] = {}
 def load_rig(plant_file: str | Path | None = None) -> Rig:
     """The rig of a plant parameter file (the packaged one when None), read once per file;
     a bad file raises ParameterError / ValueError naming it."""
-    from hydro_plants.machines import command_chain_of_file, presliding_stiffness_of_file
+    from hydro_plants.pneumatic_cylinder.adapter import (command_chain_of_file,
+                                                         presliding_stiffness_of_file)
     from hydro_plants.paramfile import packaged_params
     from hydro_plants.pneumatic_cylinder import load_pneumatic_params
     path = str(plant_file) if plant_file else str(packaged_params(MACHINE))
@@ -245,7 +246,7 @@ def run_case_inprocess(case: Case, seed: int, rig: Rig | None = None, rate: floa
     :func:`case_metrics` plus the run's arrays under ``'run'``."""
     from hydro_controllers.registry import make_controller
     from hydro_controllers.trajectories import make_trajectory
-    from hydro_plants.machines import PneumaticAdapter
+    from hydro_plants.pneumatic_cylinder.adapter import PneumaticAdapter
     from hydro_scenarios.inprocess import run_lockstep
     rig = rig or load_rig()
     params = case_params(case, rig.params, test_to_test_std)
@@ -269,8 +270,8 @@ def run_case_graph(case: Case, seed: int, out: Path, rig: Rig | None = None, rat
     """The same repetition through the ROS node graph in lockstep (recorder, plant, reference
     and controller as processes); metrics from the recording. Writes the case's plant
     parameter file and trajectory spec into ``out/params``."""
-    from hydro_identification.run_report import load_run
-    from hydro_scenarios.crane import run_machine
+    from hydro_scenarios.run_report import load_run
+    from hydro_scenarios.runs import run_machine
     from hydro_controllers.trajectories import make_trajectory
     out = Path(out)
     (out / 'params').mkdir(parents=True, exist_ok=True)

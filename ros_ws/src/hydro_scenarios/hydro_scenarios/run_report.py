@@ -84,7 +84,7 @@ def join_reference(stamps: np.ndarray, ref_stamps: np.ndarray, ref_pos: np.ndarr
     return out, ('exact' if exact.sum() >= 0.5 * n else 'interpolated')
 
 
-def load_run(bag_dir: Path, machine: str = 'forestry_crane') -> RunData:
+def load_run(bag_dir: Path, machine: str) -> RunData:
     """Read a run's recording into arrays joined on the joint-state stamps."""
     mi = machine_interface(machine)
     rec = open_recording(bag_dir)
@@ -272,7 +272,7 @@ def report_events(events: list[dict], per_kind: int = 5) -> list[dict]:
     return sorted(keep, key=lambda e: e.get('t', 0.0))
 
 
-def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str = 'forestry_crane',
+def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str,
                      plots: bool = True) -> dict[str, Any]:
     """Write report.json, report.md and plots for the run in ``run_dir``; return the report."""
     run_dir = Path(run_dir)
