@@ -11,7 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from hydro_msgs_py.interfaces import MACHINES, topic_type
+from hydro_msgs_py.interfaces import installed_interfaces, topic_type
+
+MACHINES = installed_interfaces()
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / 'README.md').read_text()

@@ -5,7 +5,7 @@ conversions defined here, so that the topic table in the README is the whole int
 the machines themselves are plug-ins found by :mod:`hydro_msgs_py.plugins`.
 """
 from hydro_msgs_py.interfaces import MachineInterface, machine_interface
-from hydro_msgs_py.domain import Command, Measurement, Reference
+from hydro_msgs_py.domain import Measurement, Reference
 
-__all__ = ['MachineInterface', 'machine_interface', 'Command', 'Measurement',
+__all__ = ['MachineInterface', 'machine_interface', 'Measurement',
            'Reference']

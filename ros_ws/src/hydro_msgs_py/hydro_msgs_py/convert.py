@@ -12,12 +12,9 @@ import math
 
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from hydro_msgs_py.domain import Command, Reference
+from hydro_msgs_py.domain import Reference
 
 NS = 1_000_000_000
 
@@ -28,52 +25,6 @@ def to_time(stamp_ns: int) -> Time:
 
 def from_time(t: Time) -> int:
     return int(t.sec) * NS + int(t.nanosec)
-
-
-def clock_msg(stamp_ns: int) -> Clock:
-    return Clock(clock=to_time(stamp_ns))
-
-
-def joint_state_msg(stamp_ns: int, names, position, velocity=(), effort=(),
-                    frame_id: str = '') -> JointState:
-    msg = JointState()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.name = list(names)
-    msg.position = [float(v) for v in position]
-    msg.velocity = [float(v) for v in velocity]
-    msg.effort = [float(v) for v in effort]
-    return msg
-
-
-def pressure_msg(stamp_ns: int, pascal: float, frame_id: str,
-                 variance: float = 0.0) -> FluidPressure:
-    msg = FluidPressure()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.fluid_pressure = float(pascal)
-    msg.variance = float(variance)
-    return msg
-
-
-def torque_msg(stamp_ns: int, torque_nm: float, frame_id: str) -> WrenchStamped:
-    """Joint torque about the joint axis (z of the joint frame, REP-103)."""
-    msg = WrenchStamped()
-    msg.header.stamp = to_time(stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.wrench.torque.z = float(torque_nm)
-    return msg
-
-
-def command_msg(cmd: Command, names) -> JointState:
-    """A command is a JointState whose ``position`` holds the command channels (normalised
-    valve spool positions) and whose ``header.frame_id`` names the controller that sent it."""
-    return joint_state_msg(cmd.stamp_ns, names, cmd.values, frame_id=cmd.source)
-
-
-def from_command_msg(msg: JointState) -> Command:
-    return Command(stamp_ns=from_time(msg.header.stamp), values=list(msg.position),
-                   source=msg.header.frame_id)
 
 
 def reference_msg(now: Reference, preview: Reference, names) -> JointTrajectory:
@@ -108,12 +59,6 @@ def reference_from_points(stamp_ns: int, points) -> Reference:
             jerk = [(a1 - a0) / h for a0, a1 in zip(acc, acc1)]
     return Reference(stamp_ns=stamp_ns, position=list(pos), velocity=list(vel),
                      acceleration=list(acc), jerk=jerk)
-
-
-def from_reference_msg(msg: JointTrajectory) -> Reference:
-    return reference_from_points(from_time(msg.header.stamp), [
-        (p.positions, p.velocities, p.accelerations,
-         p.time_from_start.sec * NS + p.time_from_start.nanosec) for p in msg.points])
 
 
 def from_reference_data(data) -> Reference:

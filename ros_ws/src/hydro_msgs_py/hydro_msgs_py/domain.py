@@ -34,12 +34,3 @@ class Reference:
     velocity: list[float]
     acceleration: list[float]
     jerk: list[float]
-
-
-@dataclass
-class Command:
-    """Actuator command answering the measurement with the same ``stamp_ns``."""
-
-    stamp_ns: int
-    values: list[float]
-    source: str = ''

@@ -8,7 +8,7 @@ run, in the order the lockstep protocol runs them, without DDS:
   ``adapter.step(t_k, command)``;
 * reference node: the trajectory sampled at t_k and t_k + h; the controller node reads the
   jerk from that two-point message as (a(t_k + h) - a(t_k)) / h
-  (:func:`hydro_msgs_py.convert.from_reference_msg`), so the same is done here;
+  (:func:`hydro_msgs_py.convert.reference_from_points`), so the same is done here;
 * controller node: ``controller.update(t_k, measurement, reference)``; a failing or non-finite
   law answers neutral.
 
