@@ -10,6 +10,8 @@ from typing import Callable
 
 import numpy as np
 
+from hydro_plants.forestry_crane.params import SPEC as _SPEC
+
 from hydro_identification.models import EffectsCandidatesMixin
 from hydro_identification.simulators import WindowSimulator
 
@@ -23,9 +25,8 @@ class CraneIdentModel(EffectsCandidatesMixin):
     units = {'position': 'rad', 'chamber_a_pressure': 'Pa', 'chamber_b_pressure': 'Pa',
              'command': '1'}
     # generic output-error defaults: name -> (low, high) as multiples of the nominal value
-    oe_defaults = {'bulk_modulus': (0.4, 1.5), 'flow_gain_extend': (0.3, 3.0),
-                   'flow_gain_retract': (0.3, 3.0), 'coulomb': (0.0, 4.0),
-                   'viscous': (0.1, 4.0)}
+    # (the search ranges declared in the parameter spec)
+    oe_defaults = _SPEC.identification_bounds()
 
     def load_params(self, path: str | Path | None):
         from hydro_plants.forestry_crane import load_crane_params
@@ -76,9 +77,9 @@ class CraneIdentModel(EffectsCandidatesMixin):
             {'position': measured_position, 'chamber_a_pressure': lambda s: s[..., 2],
              'chamber_b_pressure': lambda s: s[..., 3]}, window_s, burn_in_s=burn_in_s)
 
-    # base parameters whose error no effect of the library represents (re-calibration)
-    recalibration = {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))',
-                                                                             0.6, 1.5)}
+    # base parameters whose error no effect of the library represents (re-calibration):
+    # name -> (unit, low, high multiples of the nominal value), from the parameter spec
+    recalibration = _SPEC.recalibration()
 
     def procedure(self, params, cond, period, progress: Callable[[str], None]):
         from hydro_identification.forestry_crane.procedure import calibrate

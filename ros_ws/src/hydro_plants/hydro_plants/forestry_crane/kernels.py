@@ -31,9 +31,10 @@ Python). State vector ``[q, q', pA, pB, spool, reading, tau_k, delta']`` (N_STAT
 physical state, the valve spool after its hysteresis play, the position reading after
 backlash and bias, the elastic torque and deflection rate of the structure); a 4-entry
 initial state is a measurement (:func:`initial_state`). Parameter vector in
-``params.VECTOR_FIELDS`` order. Every function is the single implementation used by the plant
-node, the in-process batch simulations of identification and the model-based terms of the
-controllers.
+``params.VECTOR_FIELDS`` order, the index constants taken from ``params.SPEC`` (a cached
+compilation made for another layout is dropped on import, :func:`_layout_key`). Every
+function is the single implementation used by the plant node, the in-process batch
+simulations of identification and the model-based terms of the controllers.
 """
 from __future__ import annotations
 
@@ -42,21 +43,50 @@ import math
 import numpy as np
 from numba import njit, prange
 
-# parameter indices (must match params.VECTOR_FIELDS; tests/test_effects.py checks it)
-TH1, TH2, TH3, TH4, Q3, GRAV = 0, 1, 2, 3, 4, 5
-A_, B_, PHI0, LMIN, STROKE = 6, 7, 8, 9, 10
-AA, AB, VA0, BETA, PS, PT = 11, 12, 13, 14, 15, 16
-KP, KM, CIL, CEL, CB, RB = 17, 18, 19, 20, 21, 22
-FC, DFC, FV, DFV, VEPS = 23, 24, 25, 26, 27
-DPLAM, PREL, KREL, PVAP, KSTOP, CSTOP = 28, 29, 30, 31, 32, 33
-L2TIP, L3TIP = 34, 35                    # levers of a tip point mass (payload_mass)
+from hydro_plants.forestry_crane.params import INDEX, SPEC, VECTOR_FIELDS
+from hydro_plants.paramspec import refresh_stale_numba_cache
+
+# parameter indices: positions in the vector of params.SPEC (module-level ints, which numba
+# compiles as constants; tests/test_paramspec.py checks every one against the spec)
+TH1, TH2, TH3, TH4 = INDEX['th1'], INDEX['th2'], INDEX['th3'], INDEX['th4']
+Q3, GRAV = INDEX['q3'], INDEX['gravity']
+A_, B_, PHI0, LMIN, STROKE = (INDEX['a'], INDEX['b'], INDEX['phi0'], INDEX['l_min'],
+                              INDEX['stroke'])
+AA, AB, VA0 = INDEX['piston_area'], INDEX['annulus_area'], INDEX['dead_volume_a']
+BETA, PS, PT = INDEX['bulk_modulus'], INDEX['supply_pressure'], INDEX['tank_pressure']
+KP, KM = INDEX['flow_gain_extend'], INDEX['flow_gain_retract']
+CIL, CEL = INDEX['internal_leakage'], INDEX['external_leakage']
+CB, RB = INDEX['chamber_b_capacitance'], INDEX['chamber_b_resistance']
+FC, DFC = INDEX['coulomb'], INDEX['coulomb_asymmetry']
+FV, DFV = INDEX['viscous'], INDEX['viscous_asymmetry']
+VEPS = INDEX['smoothing_speed']
+DPLAM = INDEX['laminar_pressure']
+PREL, KREL = INDEX['relief_pressure'], INDEX['relief_conductance']
+PVAP = INDEX['vapour_floor']
+KSTOP, CSTOP = INDEX['end_stop_stiffness'], INDEX['end_stop_damping']
+# levers of a tip point mass (payload_mass)
+L2TIP, L3TIP = INDEX['payload_lever_inner'], INDEX['payload_lever_outer']
 # effects library (hydro_plants.effects), additive terms, neutral = nominal model
-E_FC, E_FV, E_STRIBECK, E_VS, E_DFC = 36, 37, 38, 39, 40
-E_DEADZONE, E_HYSTERESIS, E_SATURATION, E_ASYMMETRY = 41, 42, 43, 44
-E_CIL, E_CEL, E_DELAY, E_BIAS, E_BACKLASH = 45, 46, 47, 48, 49
+E_FC = INDEX['coulomb_friction.torque']
+E_FV = INDEX['viscous_friction.coefficient']
+E_STRIBECK, E_VS = INDEX['stribeck_friction.peak'], INDEX['stribeck_friction.speed']
+E_DFC = INDEX['friction_asymmetry.torque']
+E_DEADZONE = INDEX['valve_deadzone.width']
+E_HYSTERESIS = INDEX['valve_hysteresis.width']
+E_SATURATION = INDEX['valve_saturation.limit']
+E_ASYMMETRY = INDEX['valve_asymmetry.ratio']
+E_CIL = INDEX['internal_leakage.coefficient']
+E_CEL = INDEX['external_leakage.coefficient']
+E_DELAY = INDEX['transport_delay.delay']
+E_BIAS = INDEX['sensor_bias.offset']
+E_BACKLASH = INDEX['backlash.gap']
 BACKLASH_SPEED = 1e-3   # rad/s: below it a window start takes the reading as centred in the play
-E_COMPLIANCE, E_DAMPING, E_SHARE, E_PAYLOAD = 50, 51, 52, 53
-N_PARAMS = 54
+E_COMPLIANCE = INDEX['structural_compliance.compliance']
+E_DAMPING = INDEX['structural_compliance.damping_ratio']
+E_SHARE = INDEX['structural_compliance.inertia_share']
+E_PAYLOAD = INDEX['payload_mass.mass']
+N_PARAMS = len(VECTOR_FIELDS)
+LAYOUT_KEY = SPEC.layout_key     # the vector layout these constants are compiled for
 
 # state indices: [q, q', pA, pB] then the states of the effects
 Q, QD, PA, PB = 0, 1, 2, 3
@@ -511,3 +541,14 @@ def states_from_measurements(meas, p, out):
     """:func:`initial_state` for every row of measurements (N, 4) -> out (N, N_STATES)."""
     for i in range(meas.shape[0]):
         initial_state(meas[i], p, 0.0, out[i])
+
+
+@njit(cache=True)
+def _layout_key():
+    """:data:`LAYOUT_KEY` as compiled: numba's cache keeps the index constants of the layout
+    it compiled them for and invalidates itself only when this file changes, not when
+    params.SPEC does (hydro_plants.paramspec.refresh_stale_numba_cache)."""
+    return LAYOUT_KEY
+
+
+refresh_stale_numba_cache(globals(), _layout_key, LAYOUT_KEY)

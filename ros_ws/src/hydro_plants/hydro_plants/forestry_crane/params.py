@@ -5,6 +5,15 @@
 and lengths and the configuration (outer-boom angle q3, telescope opening, payload), so the
 paper's perturbed test is a configuration preset rather than a second parameter set.
 
+Every parameter is declared once, in :data:`SPEC` (:mod:`hydro_plants.paramspec`): name, file
+path, unit, default, bounds, source, identifiable or not. The kernel vector's order
+(:data:`VECTOR_FIELDS`, :data:`INDEX`, the kernels' index constants), the reading and writing
+of the parameter file with per-field errors (:meth:`CraneParams.from_dict`,
+:meth:`CraneParams.to_dict`) and identification's defaults (output-error search ranges,
+re-calibration candidates) derive from it. Derived vector entries (th1..th4 unless a
+calibrated file's ``rigid_body`` section gives them, ``l_min``, the payload levers) are
+computed by :meth:`CraneParams.vector`.
+
 The ``effects:`` section switches terms of the effects library on (:mod:`hydro_plants.effects`):
 ``{effect name: {parameter: value}}``; every effect parameter is an entry of the flat vector
 (field ``'<effect>.<parameter>'``), at its neutral value when the effect is not named.
@@ -19,55 +28,179 @@ from typing import Any
 
 import numpy as np
 
-from hydro_plants.effects import EffectsMixin, read_effects
+from hydro_plants.effects import EffectsMixin
 from hydro_plants.forestry_crane.effects import EFFECTS as _EFFECTS
-from hydro_plants.paramfile import ParameterError, Reader, load_yaml
+from hydro_plants.paramfile import ParameterError, load_yaml
+from hydro_plants.paramspec import (ANY, NONNEGATIVE, POSITIVE, Parameter, ParameterSpec,
+                                    between, effect_entries, raise_errors)
 
 MACHINE = 'forestry_crane'
 PACKAGED_FILE = Path(__file__).with_name('forestry_crane.yaml')   # the packaged parameter file
-# flat-vector fields of the effect parameters, in catalogue order
-_EFFECT_FIELDS = tuple(p.field for e in _EFFECTS for p in e.parameters)
+
+_PI = math.pi
+# The parameters, declared once: the kernel vector is the entries with vector=True in this
+# order (the effects catalogue's parameters appended), the file's paths, bounds and
+# defaults, the identification defaults. Sources: seed 000 (La Hera & Ortiz Morales 2015),
+# labels (A..) of docs/models/forestry_crane.md; [S] stated in the paper, [A] assumed.
+_VECTOR_ENTRIES = (
+    Parameter('th1', 'rigid_body.th1', 'kg m^2', None, POSITIVE,
+              'th1 of (A2)-(A3) (seed 000 eqs. (2)-(3)): identified (a calibrated file\'s '
+              'rigid_body section, all four or none), else computed from links + '
+              'configuration (rigid_body_constants); 6.8e3 nominal', identifiable=True),
+    Parameter('th2', 'rigid_body.th2', 'kg m', None, POSITIVE,
+              'th2 of (A3), as th1; 1.64e3 nominal', identifiable=True),
+    Parameter('th3', 'rigid_body.th3', 'kg m', None, POSITIVE,
+              'th3 of (A3), as th1; 0.99e3 nominal', identifiable=True),
+    Parameter('th4', 'rigid_body.th4', 'kg m^2', None, POSITIVE,
+              'th4 = l2 th3 of (A2)-(A3), as th1; 2.77e3 nominal', identifiable=True),
+    Parameter('q3', 'configuration.q3', 'rad', -2.6, between(-_PI, _PI),
+              'outer-boom joint angle q3 of (A2)-(A3); nominal test configuration: outer '
+              'boom folded at its minimum [S]'),
+    Parameter('gravity', 'gravity', 'm/s^2', 9.81, POSITIVE, 'gravitational acceleration g'),
+    Parameter('a', 'cylinder.a', 'm', 0.40, POSITIVE,
+              'lift joint to cylinder rod attachment (A6) [A]'),
+    Parameter('b', 'cylinder.b', 'm', 1.10, POSITIVE,
+              'lift joint to cylinder base attachment (A6) [A]'),
+    Parameter('phi0', 'cylinder.phi0', 'rad', 0.90, ANY, 'angle offset in (A6) [A]'),
+    Parameter('l_min', None, 'm', None, ANY,
+              'cylinder length at zero stroke: (A6) at the lower end q_min of the stroke '
+              '(derived from a, b, phi0)'),
+    Parameter('stroke', 'cylinder.stroke', 'm', 0.57, POSITIVE,
+              '0.57 m stroke over q in [-0.4, 1.2] rad [A]'),
+    Parameter('piston_area', 'cylinder.piston_area', 'm^2', 7.85e-3, POSITIVE,
+              'AA of (A8), (A11), bore 100 mm [A]'),
+    Parameter('annulus_area', 'cylinder.annulus_area', 'm^2', 5.39e-3, POSITIVE,
+              'AB of (A8), (A12), rod 56 mm [A]'),
+    Parameter('dead_volume_a', 'cylinder.dead_volume_a', 'm^3', 1.5e-3, POSITIVE,
+              'VA0 of (A11), dead volume + hoses of chamber A [A]'),
+    Parameter('bulk_modulus', 'hydraulics.bulk_modulus', 'Pa', 1.2e9, POSITIVE,
+              'effective bulk modulus beta of (A11), oil + hoses [A]', identifiable=True,
+              search=(0.4, 1.5), recalibration=(0.6, 1.5)),
+    Parameter('supply_pressure', 'hydraulics.supply_pressure', 'Pa', 20.0e6, POSITIVE,
+              'pS of (A15), gauge, working pressure [A]'),
+    Parameter('tank_pressure', 'hydraulics.tank_pressure', 'Pa', 0.0, ANY,
+              'pT of (A12), (A15), gauge, tank = atmosphere [S]'),
+    Parameter('flow_gain_extend', 'valve.flow_gain_extend', 'm^3/(s sqrt(Pa))', 5.3e-7,
+              POSITIVE, 'K+ of (A14)-(A15) (u > 0, P -> A); 60 L/min at 35 bar [A]',
+              identifiable=True, search=(0.3, 3.0), recalibration=(0.6, 1.5)),
+    Parameter('flow_gain_retract', 'valve.flow_gain_retract', 'm^3/(s sqrt(Pa))', 4.5e-7,
+              POSITIVE, 'K- of (A14)-(A15) (u < 0, A -> T); 15 % asymmetry [A]',
+              identifiable=True, search=(0.3, 3.0)),
+    Parameter('internal_leakage', 'hydraulics.internal_leakage', 'm^3/(s Pa)', 2.0e-13,
+              NONNEGATIVE, 'Cil of (A11)-(A12) [A]', identifiable=True),
+    Parameter('external_leakage', 'hydraulics.external_leakage', 'm^3/(s Pa)', 1.0e-14,
+              NONNEGATIVE, 'Cel of (A11) [A]', identifiable=True),
+    Parameter('chamber_b_capacitance', 'hydraulics.chamber_b_capacitance', 'm^3/Pa', 1.8e-12,
+              POSITIVE, 'CB = VB/beta of (A12), VB ~ 2.2 L [A]', identifiable=True),
+    Parameter('chamber_b_resistance', 'hydraulics.chamber_b_resistance', 'Pa s/m^3', 7.0e7,
+              POSITIVE, 'RB of (A12), hose to tank, 0.05 MPa at 0.7 L/s [A]',
+              identifiable=True),
+    Parameter('coulomb', 'friction.coulomb', 'N m', 600.0, NONNEGATIVE,
+              'Fc of (A4), while moving (zero at rest) [A]', identifiable=True,
+              search=(0.0, 4.0)),
+    Parameter('coulomb_asymmetry', 'friction.coulomb_asymmetry', 'N m', 100.0, ANY,
+              'dFc of (A4) [A]', identifiable=True),
+    Parameter('viscous', 'friction.viscous', 'N m s/rad', 3000.0, NONNEGATIVE,
+              'Fv of (A4) [A]', identifiable=True, search=(0.1, 4.0)),
+    Parameter('viscous_asymmetry', 'friction.viscous_asymmetry', 'N m s/rad', 500.0, ANY,
+              'dFv of (A4) [A]', identifiable=True),
+    Parameter('smoothing_speed', 'friction.smoothing_speed', 'rad/s', 0.002, POSITIVE,
+              'v_eps of sgn(v) ~ tanh(v / v_eps) in (A4) [A]'),
+    Parameter('laminar_pressure', 'valve.laminar_pressure', 'Pa', 1.0e4, POSITIVE,
+              'below it the orifice law (A15) turns laminar (keeps Q defined at dp = 0) [A]'),
+    Parameter('relief_pressure', 'hydraulics.relief_pressure', 'Pa', 23.0e6, POSITIVE,
+              'gauge, port relief on chamber A (section 4.8) [A]'),
+    Parameter('relief_conductance', 'hydraulics.relief_conductance', 'm^3/(s Pa)', 1.0e-9,
+              POSITIVE, 'relief valve flow gain above its setting [A]'),
+    Parameter('vapour_floor', 'hydraulics.vapour_floor', 'Pa', -91.3e3, ANY,
+              'gauge (10 kPa absolute): no chamber goes below it (section 4.8) [A]'),
+    Parameter('end_stop_stiffness', 'cylinder.end_stop_stiffness', 'N/m', 2.0e9, POSITIVE,
+              'stiff contact at both stroke ends (section 4.8) [A]'),
+    Parameter('end_stop_damping', 'cylinder.end_stop_damping', 'N s/m', 5.0e6, POSITIVE,
+              'about half of critical for the boom inertia [A]'),
+    Parameter('payload_lever_inner', None, 'm', None, ANY,
+              'lever l2 of a tip point mass on the inner boom (payload_mass effect; derived '
+              'from links)'),
+    Parameter('payload_lever_outer', None, 'm', None, ANY,
+              'lever l3 of a tip point mass on the outer boom, with the telescope opening '
+              '(payload_mass effect; derived from links + configuration)'),
+)
+# file entries outside the kernel vector
+_FILE_ENTRIES = (
+    Parameter('m2', 'links.m2', 'kg', 250.0, POSITIVE, 'inner boom mass [A]', vector=False),
+    Parameter('l2', 'links.l2', 'm', 2.8, POSITIVE,
+              'inner boom length (lift joint to outer-boom joint) [A]', vector=False),
+    Parameter('lc2', 'links.lc2', 'm', 1.408, POSITIVE,
+              'inner boom centre of mass from the lift joint [A]', vector=False),
+    Parameter('m3', 'links.m3', 'kg', 280.0, POSITIVE,
+              'outer boom mass with retracted telescope [A]', vector=False),
+    Parameter('l3', 'links.l3', 'm', 3.0, POSITIVE,
+              'outer boom length to the tip with the telescope retracted [A]', vector=False),
+    Parameter('lc3', 'links.lc3', 'm', 1.607, POSITIVE, 'outer boom centre of mass [A]',
+              vector=False),
+    Parameter('m_tip', 'links.m_tip', 'kg', 180.0, POSITIVE,
+              'rotator + grapple at the tip [A]', vector=False),
+    Parameter('telescope_max', 'links.telescope_max', 'm', 2.0, POSITIVE,
+              'full telescope opening [A]', vector=False),
+    Parameter('telescope_mass', 'links.telescope_mass', 'kg', 90.0, NONNEGATIVE,
+              'part of m3 that moves out with the telescope [A]', vector=False),
+    Parameter('telescope', 'configuration.telescope', '1', 0.0, between(0.0, 1.0),
+              'telescope opening, fraction of telescope_max (perturbed test: 0.7 [S])',
+              vector=False),
+    Parameter('payload', 'configuration.payload', 'kg', 0.0, NONNEGATIVE,
+              'logs in the grapple (perturbed test: 130 kg [S])', vector=False),
+    Parameter('encoder_counts_per_rev', 'sensors.encoder_counts_per_rev', '1/rev', 4000.0,
+              POSITIVE, 'encoder pulses per revolution [S] (1.57 mrad)', vector=False),
+    Parameter('pressure_noise_std', 'sensors.pressure_noise_std', 'Pa', 2.0e4, NONNEGATIVE,
+              'transducer noise (0.2 bar, 0.08 % of 250 bar) [A]', vector=False),
+    Parameter('initial_position', 'initial.position', 'rad', 0.0, ANY,
+              'the plant starts at rest at this angle, pressures in equilibrium',
+              vector=False),
+    Parameter('substeps', 'simulation.substeps', '1', 10, between(1, 1000),
+              'RK4 substeps per control period', vector=False, integer=True),
+)
+SPEC = ParameterSpec(
+    _VECTOR_ENTRIES + effect_entries(_EFFECTS) + _FILE_ENTRIES,
+    layout=('model', 'links', 'configuration', 'presets', 'gravity', 'cylinder', 'hydraulics',
+            'valve', 'friction', 'sensors', 'initial', 'simulation', 'rigid_body', 'effects'),
+    other_keys=('model', 'presets', 'sensors.pressure_range'))
 
 # Order of the flat parameter vector used by the numba kernels (see model.py).
-VECTOR_FIELDS = (
-    'th1', 'th2', 'th3', 'th4', 'q3', 'gravity',
-    'a', 'b', 'phi0', 'l_min', 'stroke',
-    'piston_area', 'annulus_area', 'dead_volume_a', 'bulk_modulus',
-    'supply_pressure', 'tank_pressure',
-    'flow_gain_extend', 'flow_gain_retract', 'internal_leakage', 'external_leakage',
-    'chamber_b_capacitance', 'chamber_b_resistance',
-    'coulomb', 'coulomb_asymmetry', 'viscous', 'viscous_asymmetry', 'smoothing_speed',
-    'laminar_pressure', 'relief_pressure', 'relief_conductance', 'vapour_floor',
-    'end_stop_stiffness', 'end_stop_damping',
-    # levers of a tip point mass (derived from links + telescope; used by payload_mass)
-    'payload_lever_inner', 'payload_lever_outer',
-) + _EFFECT_FIELDS
-EFFECT_FIELDS = _EFFECT_FIELDS
-INDEX = {name: i for i, name in enumerate(VECTOR_FIELDS)}
+VECTOR_FIELDS = SPEC.fields
+EFFECT_FIELDS = SPEC.effect_fields
+INDEX = SPEC.index
+_D = SPEC.defaults
+_LINKS = tuple(p.name for p in SPEC.section('links'))
+_CONFIGURATION = {p.path.rpartition('.')[2]: p.name for p in SPEC.section('configuration')
+                  if p.path}
+_THETA = ('th1', 'th2', 'th3', 'th4')
+# entries that are attributes of CraneParams itself
+_ATTRIBUTES = tuple(p.name for p in SPEC if p.path and p.effect is None
+                    and p.path.split('.')[0] not in ('links', 'configuration', 'rigid_body'))
 
 
 @dataclass
 class Links:
-    """Link masses and lengths of the boom (kg, m)."""
+    """Link masses and lengths of the boom (kg, m; :data:`SPEC` section ``links``)."""
 
-    m2: float = 250.0
-    l2: float = 2.8
-    lc2: float = 1.408
-    m3: float = 280.0
-    l3: float = 3.0
-    lc3: float = 1.607
-    m_tip: float = 180.0
-    telescope_max: float = 2.0
-    telescope_mass: float = 90.0
+    m2: float = _D['m2']
+    l2: float = _D['l2']
+    lc2: float = _D['lc2']
+    m3: float = _D['m3']
+    l3: float = _D['l3']
+    lc3: float = _D['lc3']
+    m_tip: float = _D['m_tip']
+    telescope_max: float = _D['telescope_max']
+    telescope_mass: float = _D['telescope_mass']
 
 
 @dataclass
 class Configuration:
     """Crane configuration: outer-boom angle (rad), telescope opening (0..1), payload (kg)."""
 
-    q3: float = -2.6
-    telescope: float = 0.0
-    payload: float = 0.0
+    q3: float = _D['q3']
+    telescope: float = _D['telescope']
+    payload: float = _D['payload']
 
 
 def rigid_body_constants(links: Links, cfg: Configuration) -> tuple[float, float, float, float]:
@@ -100,39 +233,40 @@ class CraneParams(EffectsMixin):
     links: Links = field(default_factory=Links)
     configuration: Configuration = field(default_factory=Configuration)
     presets: dict[str, dict[str, float]] = field(default_factory=dict)
-    gravity: float = 9.81                 # m/s^2
-    a: float = 0.40                       # m
-    b: float = 1.10                       # m
-    phi0: float = 0.90                    # rad
-    stroke: float = 0.57                  # m
-    piston_area: float = 7.85e-3          # m^2, AA
-    annulus_area: float = 5.39e-3         # m^2, AB
-    dead_volume_a: float = 1.5e-3         # m^3, VA0
-    end_stop_stiffness: float = 2.0e9     # N/m
-    end_stop_damping: float = 5.0e6       # N s/m
-    bulk_modulus: float = 1.2e9           # Pa
-    supply_pressure: float = 20.0e6       # Pa
-    tank_pressure: float = 0.0            # Pa
-    relief_pressure: float = 23.0e6       # Pa
-    relief_conductance: float = 1.0e-9    # m^3/(s Pa)
-    vapour_floor: float = -91.3e3         # Pa
-    internal_leakage: float = 2.0e-13     # m^3/(s Pa)
-    external_leakage: float = 1.0e-14     # m^3/(s Pa)
-    chamber_b_capacitance: float = 1.8e-12  # m^3/Pa
-    chamber_b_resistance: float = 7.0e7   # Pa s/m^3
-    flow_gain_extend: float = 5.3e-7      # m^3/(s sqrt(Pa))
-    flow_gain_retract: float = 4.5e-7     # m^3/(s sqrt(Pa))
-    laminar_pressure: float = 1.0e4       # Pa
-    coulomb: float = 600.0                # N m
-    coulomb_asymmetry: float = 100.0      # N m
-    viscous: float = 3000.0               # N m s/rad
-    viscous_asymmetry: float = 500.0      # N m s/rad
-    smoothing_speed: float = 0.002        # rad/s
-    encoder_counts_per_rev: float = 4000.0
-    pressure_noise_std: float = 2.0e4     # Pa
-    pressure_range: tuple[float, float] = (-1.0e5, 25.0e6)  # Pa
-    initial_position: float = 0.0         # rad
-    substeps: int = 10
+    # the scalar entries of SPEC (units, bounds, sources there)
+    gravity: float = _D['gravity']
+    a: float = _D['a']
+    b: float = _D['b']
+    phi0: float = _D['phi0']
+    stroke: float = _D['stroke']
+    piston_area: float = _D['piston_area']
+    annulus_area: float = _D['annulus_area']
+    dead_volume_a: float = _D['dead_volume_a']
+    end_stop_stiffness: float = _D['end_stop_stiffness']
+    end_stop_damping: float = _D['end_stop_damping']
+    bulk_modulus: float = _D['bulk_modulus']
+    supply_pressure: float = _D['supply_pressure']
+    tank_pressure: float = _D['tank_pressure']
+    relief_pressure: float = _D['relief_pressure']
+    relief_conductance: float = _D['relief_conductance']
+    vapour_floor: float = _D['vapour_floor']
+    internal_leakage: float = _D['internal_leakage']
+    external_leakage: float = _D['external_leakage']
+    chamber_b_capacitance: float = _D['chamber_b_capacitance']
+    chamber_b_resistance: float = _D['chamber_b_resistance']
+    flow_gain_extend: float = _D['flow_gain_extend']
+    flow_gain_retract: float = _D['flow_gain_retract']
+    laminar_pressure: float = _D['laminar_pressure']
+    coulomb: float = _D['coulomb']
+    coulomb_asymmetry: float = _D['coulomb_asymmetry']
+    viscous: float = _D['viscous']
+    viscous_asymmetry: float = _D['viscous_asymmetry']
+    smoothing_speed: float = _D['smoothing_speed']
+    encoder_counts_per_rev: float = _D['encoder_counts_per_rev']
+    pressure_noise_std: float = _D['pressure_noise_std']
+    pressure_range: tuple[float, float] = (-1.0e5, 25.0e6)  # Pa, sensors.pressure_range
+    initial_position: float = _D['initial_position']
+    substeps: int = _D['substeps']
     # Identified rigid-body constants (kg m^2, kg m, kg m, kg m^2) that replace the ones
     # computed from links + configuration (a calibrated parameter file sets them).
     rigid_body: dict[str, float] | None = None
@@ -176,75 +310,28 @@ class CraneParams(EffectsMixin):
     # --- file I/O ---------------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = '<params>') -> 'CraneParams':
+        """Read and validate the parameter-file form (:data:`SPEC`); every problem in one
+        ParameterError."""
         if data.get('model', 'forestry_crane') != 'forestry_crane':
             raise ParameterError(f'{source}: model is {data.get("model")!r}, expected '
                                  "'forestry_crane'")
-        r = Reader(data, source)
-        d = Links()
-        links = Links(**{f.name: r.get(f'links.{f.name}', getattr(d, f.name), positive=True)
-                         for f in dataclasses.fields(Links) if f.name != 'telescope_mass'},
-                      telescope_mass=r.get('links.telescope_mass', d.telescope_mass, lo=0))
-        c = Configuration()
-        cfg = Configuration(q3=r.get('configuration.q3', c.q3, lo=-math.pi, hi=math.pi),
-                            telescope=r.get('configuration.telescope', c.telescope, lo=0, hi=1),
-                            payload=r.get('configuration.payload', c.payload, lo=0))
-        presets = data.get('presets') or {}
-        if not isinstance(presets, dict) or not all(isinstance(v, dict) for v in presets.values()):
-            r.errors.append('presets: must map names to {q3, telescope, payload}')
-            presets = {}
-        p = cls()
-        kw: dict[str, Any] = dict(
-            links=links, configuration=cfg,
-            presets={k: {kk: float(vv) for kk, vv in v.items()} for k, v in presets.items()},
-            gravity=r.get('gravity', p.gravity, positive=True))
-        pos = dict(positive=True)
-        for key, path in [('a', 'cylinder.a'), ('b', 'cylinder.b'), ('stroke', 'cylinder.stroke'),
-                          ('piston_area', 'cylinder.piston_area'),
-                          ('annulus_area', 'cylinder.annulus_area'),
-                          ('dead_volume_a', 'cylinder.dead_volume_a'),
-                          ('end_stop_stiffness', 'cylinder.end_stop_stiffness'),
-                          ('end_stop_damping', 'cylinder.end_stop_damping'),
-                          ('bulk_modulus', 'hydraulics.bulk_modulus'),
-                          ('supply_pressure', 'hydraulics.supply_pressure'),
-                          ('relief_pressure', 'hydraulics.relief_pressure'),
-                          ('relief_conductance', 'hydraulics.relief_conductance'),
-                          ('chamber_b_capacitance', 'hydraulics.chamber_b_capacitance'),
-                          ('chamber_b_resistance', 'hydraulics.chamber_b_resistance'),
-                          ('flow_gain_extend', 'valve.flow_gain_extend'),
-                          ('flow_gain_retract', 'valve.flow_gain_retract'),
-                          ('laminar_pressure', 'valve.laminar_pressure'),
-                          ('smoothing_speed', 'friction.smoothing_speed'),
-                          ('encoder_counts_per_rev', 'sensors.encoder_counts_per_rev')]:
-            kw[key] = r.get(path, getattr(p, key), **pos)
-        for key, path in [('phi0', 'cylinder.phi0'), ('tank_pressure', 'hydraulics.tank_pressure'),
-                          ('vapour_floor', 'hydraulics.vapour_floor'),
-                          ('initial_position', 'initial.position')]:
-            kw[key] = r.get(path, getattr(p, key))
-        for key, path in [('internal_leakage', 'hydraulics.internal_leakage'),
-                          ('external_leakage', 'hydraulics.external_leakage'),
-                          ('coulomb', 'friction.coulomb'), ('viscous', 'friction.viscous'),
-                          ('pressure_noise_std', 'sensors.pressure_noise_std')]:
-            kw[key] = r.get(path, getattr(p, key), lo=0.0)
-        for key, path in [('coulomb_asymmetry', 'friction.coulomb_asymmetry'),
-                          ('viscous_asymmetry', 'friction.viscous_asymmetry')]:
-            kw[key] = r.get(path, getattr(p, key))
-        kw['substeps'] = int(r.get('simulation.substeps', p.substeps, lo=1, hi=1000))
-        if data.get('rigid_body') is not None:
-            if not isinstance(data['rigid_body'], dict):
-                r.errors.append('rigid_body: must map th1..th4 to numbers')
-            else:
-                kw['rigid_body'] = {k: r.get(f'rigid_body.{k}', positive=True)
-                                    for k in ('th1', 'th2', 'th3', 'th4')}
-        effects, errors = read_effects(data.get('effects'), MACHINE)
-        r.errors.extend(errors)
-        kw['effects'] = effects
-        rng = (data.get('sensors') or {}).get('pressure_range', list(p.pressure_range))
+        values, errors = SPEC.read(data, source)
+        presets = _read_presets(data.get('presets'), source, errors)
+        d = cls()
+        sensors = data.get('sensors')
+        rng = (sensors if isinstance(sensors, dict) else {}).get('pressure_range',
+                                                                 list(d.pressure_range))
         try:
-            kw['pressure_range'] = (float(rng[0]), float(rng[1]))
-        except (TypeError, ValueError, IndexError):
-            r.errors.append('sensors.pressure_range: must be [low, high] in Pa')
-        r.check()
-        out = cls(**kw)
+            pressure_range = (float(rng[0]), float(rng[1]))
+        except (TypeError, ValueError, IndexError, KeyError):
+            errors.append(f'{source}: sensors.pressure_range: must be [low, high] in Pa')
+        raise_errors(errors)
+        out = cls(links=Links(**{n: values[n] for n in _LINKS}),
+                  configuration=Configuration(**{k: values[n]
+                                                 for k, n in _CONFIGURATION.items()}),
+                  presets=presets, pressure_range=pressure_range,
+                  rigid_body={k: values[k] for k in _THETA} if 'th1' in values else None,
+                  effects=SPEC.effects(values), **{n: values[n] for n in _ATTRIBUTES})
         if not out.q_min <= out.initial_position <= out.q_max:
             raise ParameterError(f'{source}: initial.position {out.initial_position} is outside '
                                  f'the stroke [{out.q_min:.3f}, {out.q_max:.3f}] rad')
@@ -261,32 +348,43 @@ class CraneParams(EffectsMixin):
 
     def to_dict(self) -> dict[str, Any]:
         """The parameter-file form (what :meth:`from_dict` reads), plain Python types."""
-        return _plain({
-            'model': 'forestry_crane',
-            'links': dataclasses.asdict(self.links),
-            'configuration': dataclasses.asdict(self.configuration),
-            'presets': self.presets,
-            'gravity': self.gravity,
-            'cylinder': {k: getattr(self, k) for k in (
-                'a', 'b', 'phi0', 'stroke', 'piston_area', 'annulus_area', 'dead_volume_a',
-                'end_stop_stiffness', 'end_stop_damping')},
-            'hydraulics': {k: getattr(self, k) for k in (
-                'bulk_modulus', 'supply_pressure', 'tank_pressure', 'relief_pressure',
-                'relief_conductance', 'vapour_floor', 'internal_leakage', 'external_leakage',
-                'chamber_b_capacitance', 'chamber_b_resistance')},
-            'valve': {k: getattr(self, k) for k in (
-                'flow_gain_extend', 'flow_gain_retract', 'laminar_pressure')},
-            'friction': {'coulomb': self.coulomb, 'coulomb_asymmetry': self.coulomb_asymmetry,
-                         'viscous': self.viscous, 'viscous_asymmetry': self.viscous_asymmetry,
-                         'smoothing_speed': self.smoothing_speed},
-            'sensors': {'encoder_counts_per_rev': self.encoder_counts_per_rev,
-                        'pressure_noise_std': self.pressure_noise_std,
-                        'pressure_range': list(self.pressure_range)},
-            'initial': {'position': self.initial_position},
-            'simulation': {'substeps': self.substeps},
-            **({'rigid_body': dict(self.rigid_body)} if self.rigid_body else {}),
-            **({'effects': self.active_effects} if self.active_effects else {}),
-        })
+        values: dict[str, Any] = {n: getattr(self, n) for n in _ATTRIBUTES}
+        values.update({n: getattr(self.links, n) for n in _LINKS})
+        values.update({n: getattr(self.configuration, k) for k, n in _CONFIGURATION.items()})
+        if self.rigid_body:
+            values.update({k: self.rigid_body[k] for k in _THETA})
+        values.update(SPEC.effect_values(self.active_effects))
+        return _plain(SPEC.write(values, {'model': MACHINE, 'presets': self.presets,
+                                          'sensors.pressure_range': list(self.pressure_range)}))
+
+
+def _read_presets(data: Any, source: str, errors: list[str]) -> dict[str, dict[str, float]]:
+    """The ``presets:`` section: {name: {q3, telescope, payload}}, each value checked like
+    the configuration entry it replaces."""
+    if data is None:
+        return {}
+    known = ', '.join(_CONFIGURATION)
+    if not isinstance(data, dict):
+        errors.append(f'{source}: presets: must map names to {{{known}}}')
+        return {}
+    out: dict[str, dict[str, float]] = {}
+    for name, preset in data.items():
+        if not isinstance(preset, dict):
+            errors.append(f'{source}: presets.{name}: must map {known} to numbers')
+            continue
+        item: dict[str, float] = {}
+        for key, raw in preset.items():
+            if key not in _CONFIGURATION:
+                errors.append(f'{source}: presets.{name}.{key}: unknown key; known: {known}')
+                continue
+            value, problem = SPEC.check(_CONFIGURATION[key], raw,
+                                        f'{source}: presets.{name}.{key}')
+            if value is None:
+                errors.append(str(problem))
+            else:
+                item[key] = value
+        out[name] = item
+    return out
 
 
 def _plain(value: Any) -> Any:
