@@ -7,6 +7,7 @@ import ast
 import importlib
 import inspect
 import math
+import os
 import subprocess
 import sys
 import textwrap
@@ -29,6 +30,11 @@ MACHINES = {
         states={'Q', 'QD', 'PA', 'PB', 'SPOOL', 'READING', 'TAU_K', 'DEFL_RATE', 'N_STATES',
                 'N_PHYSICAL'},
         scaled=set()),
+    'pneumatic_cylinder': dict(
+        params='hydro_plants.pneumatic_cylinder.params', cls='PneumaticParams',
+        load='load_pneumatic_params', kernels='hydro_plants.pneumatic_cylinder.kernels',
+        states={'N_STATES'},
+        scaled={'static_friction', 'coulomb_friction', 'viscous_friction'}),
 }
 # the identification tables as they were written by hand before the spec (results must not
 # change): output-error defaults and re-calibration candidates
@@ -37,6 +43,10 @@ IDENT_TABLES = {
         {'bulk_modulus': (0.4, 1.5), 'flow_gain_extend': (0.3, 3.0),
          'flow_gain_retract': (0.3, 3.0), 'coulomb': (0.0, 4.0), 'viscous': (0.1, 4.0)},
         {'bulk_modulus': ('Pa', 0.6, 1.5), 'flow_gain_extend': ('m^3/(s sqrt(Pa))', 0.6, 1.5)}),
+    'pneumatic_cylinder': (
+        {'static_friction': (0.4, 2.0), 'coulomb_friction': (0.3, 2.0),
+         'viscous_friction': (0.2, 4.0), 'max_conductance': (0.5, 2.0), 'underlap': (0.3, 3.0)},
+        {'max_conductance': ('m^3/(s Pa)', 0.6, 1.5), 'underlap': ('1', 0.5, 2.0)}),
 }
 
 
@@ -261,6 +271,8 @@ def test_identification_tables_come_from_the_spec(machine):
     assert all(spec[n].identifiable for n in oe)
 
 
+@pytest.mark.skipif(os.environ.get('NUMBA_DISABLE_JIT', '0') not in ('', '0'),
+                    reason='no compilation, no cache')
 def test_a_numba_cache_of_another_layout_is_dropped(tmp_path):
     """numba keeps compiled module-level ints in its cache and checks only the kernel's own
     source file: a constant taken from elsewhere survives a change there. The probe
@@ -291,3 +303,39 @@ def test_a_numba_cache_of_another_layout_is_dropped(tmp_path):
     assert run(1) == ['1', 'False', '1', '1']
     assert run(2) == ['1', 'True', '2', '2']       # the stale cache is seen and dropped
     assert run(2) == ['2', 'False', '2', '2']      # compiled afresh for the new layout
+
+
+def test_crane_rigid_body_is_all_or_nothing_and_presets_use_the_configuration_bounds():
+    mod = params_module('forestry_crane')
+    data = load_yaml(mod.PACKAGED_FILE)
+    values, errors = mod.SPEC.read({**data, 'rigid_body': {'th1': 6.0e3}}, 'c.yaml')
+    assert sorted(e for e in errors if 'rigid_body' in e) == [
+        f'c.yaml: rigid_body.{k}: missing' for k in ('th2', 'th3', 'th4')]
+    assert 'th1' not in mod.SPEC.read(data, 'c.yaml')[0]          # derived: not in the file
+    calibrated = mod.CLS.from_dict(
+        {**data, 'rigid_body': {'th1': 6.0e3, 'th2': 1.6e3, 'th3': 1.0e3, 'th4': 2.8e3}})
+    assert calibrated.vector()[mod.INDEX['th4']] == 2.8e3
+    assert mod.CLS.from_dict(calibrated.to_dict()) == calibrated
+    bad = {**data, 'presets': {'perturbed': {'telescop': 0.7, 'telescope': 2, 'q3': 'x'}}}
+    with pytest.raises(ParameterError) as err:
+        mod.CLS.from_dict(bad, 'c.yaml')
+    msg = str(err.value)
+    assert 'c.yaml: presets.perturbed.telescop: unknown key; known: q3, telescope, payload' in msg
+    assert 'c.yaml: presets.perturbed.telescope: 2.0 is above 1' in msg
+    assert "c.yaml: presets.perturbed.q3: 'x' is not a number" in msg
+
+
+def test_pneumatic_friction_entries_carry_the_orientation_factor_and_rig_keys_are_kept():
+    mod = params_module('pneumatic_cylinder')
+    p = mod.LOAD(preset='vertical_5.8kg')
+    v = p.vector()
+    for name in MACHINES['pneumatic_cylinder']['scaled']:
+        assert v[mod.INDEX[name]] == p.vertical_scale * getattr(p, name)
+    data = load_yaml(mod.PACKAGED_FILE)
+    assert {'rig_effects', 'valve_command'} <= set(data)      # the adapter's, not refused
+    assert mod.SPEC.read(data, 'p.yaml')[1] == []
+    _, errors = mod.SPEC.read({**data, 'friction': {**data['friction'], 'statik': 80.0}},
+                              'p.yaml')
+    assert errors == ['p.yaml: friction.statik: unknown key; known: static, coulomb, viscous, '
+                      'stick_velocity, stribeck_velocity, vertical_scale, test_to_test_std, '
+                      'presliding_stiffness']

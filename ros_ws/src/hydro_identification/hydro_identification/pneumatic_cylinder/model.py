@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hydro_plants.pneumatic_cylinder.params import SPEC as _SPEC
+
 from hydro_identification.models import EffectsCandidatesMixin
 from hydro_identification.simulators import WindowSimulator
 
@@ -29,12 +31,12 @@ class PneumaticIdentModel(EffectsCandidatesMixin):
     outputs = ('position', 'chamber_a_pressure', 'chamber_b_pressure')
     units = {'position': 'm', 'chamber_a_pressure': 'Pa', 'chamber_b_pressure': 'Pa',
              'command': 'V'}
-    # output-error defaults: the friction of eq. (6) and the valve's capacity and underlap
-    oe_defaults = {'static_friction': (0.4, 2.0), 'coulomb_friction': (0.3, 2.0),
-                   'viscous_friction': (0.2, 4.0), 'max_conductance': (0.5, 2.0),
-                   'underlap': (0.3, 3.0)}
-    # base parameters whose error no effect of the library represents (re-calibration)
-    recalibration = {'max_conductance': ('m^3/(s Pa)', 0.6, 1.5), 'underlap': ('1', 0.5, 2.0)}
+    # output-error defaults: the friction of eq. (6) and the valve's capacity and underlap,
+    # name -> (low, high) multiples of the nominal value (the parameter spec's search ranges)
+    oe_defaults = _SPEC.identification_bounds()
+    # base parameters whose error no effect of the library represents (re-calibration):
+    # name -> (unit, low, high multiples of the nominal value), from the parameter spec
+    recalibration = _SPEC.recalibration()
     # friction entries of the vector are the file's values times the orientation / run factor
     start_smoothing_s = 0.05
     _friction = {'static_friction': 'static_friction', 'coulomb_friction': 'coulomb_friction',

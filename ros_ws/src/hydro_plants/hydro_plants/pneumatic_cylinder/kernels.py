@@ -36,9 +36,10 @@ spool lag, ``valve_asymmetry`` on the exhaust edges), ``internal_leakage`` and
 :func:`valve_flows` / :func:`rhs`; ``payload_mass`` the mass of (7) and the load of (5).
 
 State ``[y, y', pa, pb, spool]`` (m, m/s, Pa abs, Pa abs, V); input u in V (+-2.5); external force
-``f_ext`` in N along +y. Parameter vector in ``params.VECTOR_FIELDS`` order. Every function is
-the single implementation used by the plant node, in-process simulations, identification and
-the controllers' model terms.
+``f_ext`` in N along +y. Parameter vector in ``params.VECTOR_FIELDS`` order, the index constants
+taken from ``params.SPEC`` (a cached compilation made for another layout is dropped on
+import, :func:`_layout_key`). Every function is the single implementation used by the plant
+node, in-process simulations, identification and the controllers' model terms.
 """
 from __future__ import annotations
 
@@ -47,21 +48,36 @@ import math
 import numpy as np
 from numba import njit
 
+from hydro_plants.paramspec import refresh_stale_numba_cache
+from hydro_plants.pneumatic_cylinder.params import INDEX, SPEC, VECTOR_FIELDS
 from hydro_plants.pneumatic_cylinder.valve import chamber_flow, edge_flow, openings
 
-# parameter indices (must match params.VECTOR_FIELDS)
-AA, AB, YA0, YB0, HALF = 0, 1, 2, 3, 4
-MASS, FL = 5, 6
-FSF, FCF, CVF, VSTICK = 7, 8, 9, 10
-KAPPA, RGAS, TEMP = 11, 12, 13
-PS, PATM, UMAX = 14, 15, 16
-CMAX, XI0, BCR, RHO0, TSQ, RLAM = 17, 18, 19, 20, 21, 22
-KSTOP, CSTOP, PMIN, WSPOOL = 23, 24, 25, 26
+# parameter indices: positions in the vector of params.SPEC (module-level ints, which numba
+# compiles as constants; tests/test_paramspec.py checks every one against the spec)
+AA, AB = INDEX['area_a'], INDEX['area_b']
+YA0, YB0, HALF = INDEX['length_a'], INDEX['length_b'], INDEX['half_stroke']
+MASS, FL = INDEX['moving_mass'], INDEX['gravity_force']
+FSF, FCF = INDEX['static_friction'], INDEX['coulomb_friction']
+CVF, VSTICK = INDEX['viscous_friction'], INDEX['stick_velocity']
+KAPPA, RGAS, TEMP = INDEX['heat_ratio'], INDEX['gas_constant'], INDEX['temperature']
+PS, PATM, UMAX = INDEX['supply_pressure'], INDEX['atmosphere'], INDEX['command_range']
+CMAX, XI0, BCR = INDEX['max_conductance'], INDEX['underlap'], INDEX['critical_ratio']
+RHO0, TSQ, RLAM = INDEX['reference_density'], INDEX['temp_ratio_sqrt'], INDEX['laminar_ratio']
+KSTOP, CSTOP = INDEX['end_stop_stiffness'], INDEX['end_stop_damping']
+PMIN, WSPOOL = INDEX['pressure_floor'], INDEX['spool_rate']
 # effects library (hydro_plants.effects), additive terms, neutral = nominal model
-E_FC, E_FV, E_PEAK, E_DFA = 27, 28, 29, 30
-E_DEADZONE, E_ASYMMETRY, E_LEAK, E_PAYLOAD, E_XLEAK = 31, 32, 33, 34, 35
-VSTRIBECK = 36
-N_PARAMS = 37
+E_FC = INDEX['coulomb_friction.force']
+E_FV = INDEX['viscous_friction.coefficient']
+E_PEAK = INDEX['stribeck_friction.peak']
+E_DFA = INDEX['friction_asymmetry.force']
+E_DEADZONE = INDEX['valve_deadzone.width']
+E_ASYMMETRY = INDEX['valve_asymmetry.ratio']
+E_LEAK = INDEX['internal_leakage.conductance']
+E_PAYLOAD = INDEX['payload_mass.mass']
+E_XLEAK = INDEX['external_leakage.conductance']
+VSTRIBECK = INDEX['stribeck_velocity']
+N_PARAMS = len(VECTOR_FIELDS)
+LAYOUT_KEY = SPEC.layout_key     # the vector layout these constants are compiled for
 N_STATES = 5
 
 
@@ -302,3 +318,14 @@ def simulate_batch(x0, u, f_ext, params, dt, nsub):
             rk4_period(s, uk, f_ext[b, k], params[b], dt, nsub)
             out[b, k + 1] = s
     return out
+
+
+@njit(cache=True)
+def _layout_key():
+    """:data:`LAYOUT_KEY` as compiled: numba's cache keeps the index constants of the layout
+    it compiled them for and invalidates itself only when this file changes, not when
+    params.SPEC does (hydro_plants.paramspec.refresh_stale_numba_cache)."""
+    return LAYOUT_KEY
+
+
+refresh_stale_numba_cache(globals(), _layout_key, LAYOUT_KEY)
