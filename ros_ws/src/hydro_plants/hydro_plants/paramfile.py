@@ -1,12 +1,12 @@
 """Loading and validating parameter files (YAML) shared by all machine models.
 
-A parameter file is a nested mapping; each model's ``from_dict`` reads the fields it knows
-and this module reports, in one message, every missing, non-numeric or out-of-range value
-with its dotted path, so that a bad file never starts a plant.
+A parameter file is a nested mapping; each machine declares its entries once
+(:mod:`hydro_plants.paramspec`), which reports, in one message, every missing, non-numeric or
+out-of-range value with its dotted path, so that a bad file never starts a plant. Here: the
+packaged file of a machine, YAML loading with clear errors, and parameter batches.
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -40,44 +40,6 @@ def load_yaml(path: str | Path, what: str = 'parameter file') -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ParameterError(f'{what} {path} must hold a mapping at the top level')
     return data
-
-
-class Reader:
-    """Collects typed values from a nested dict and all errors with their paths."""
-
-    def __init__(self, data: dict[str, Any], source: str = '<params>') -> None:
-        self.data = data
-        self.source = source
-        self.errors: list[str] = []
-
-    def get(self, dotted: str, default: Any = ..., lo: float | None = None,
-            hi: float | None = None, positive: bool = False) -> float:
-        node: Any = self.data
-        for key in dotted.split('.'):
-            if not isinstance(node, dict) or key not in node:
-                if default is not ...:
-                    return default
-                self.errors.append(f'{dotted}: missing')
-                return math.nan
-            node = node[key]
-        try:
-            value = float(node)
-        except (TypeError, ValueError):
-            self.errors.append(f'{dotted}: {node!r} is not a number')
-            return math.nan
-        if not math.isfinite(value):
-            self.errors.append(f'{dotted}: {value} is not finite')
-        elif positive and value <= 0:
-            self.errors.append(f'{dotted}: {value} must be > 0')
-        elif lo is not None and value < lo:
-            self.errors.append(f'{dotted}: {value} is below {lo}')
-        elif hi is not None and value > hi:
-            self.errors.append(f'{dotted}: {value} is above {hi}')
-        return value
-
-    def check(self) -> None:
-        if self.errors:
-            raise ParameterError(f'{self.source}: ' + '; '.join(self.errors))
 
 
 def parameter_batch(params: Any, cls: type[Any], n_params: int,
