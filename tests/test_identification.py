@@ -88,13 +88,12 @@ def test_fit_recovers_the_true_parameters(fitted, truth):
     assert rep['fit']['validation']['calibrated']['position']['fit_percent'] > 90
 
 
-def test_fitted_file_starts_the_plant_node(fitted, tmp_path):
+def test_fitted_file_starts_the_plant_node(fitted, tmp_path, ros_env):
     proc = subprocess.run([PY, '-m', 'hydro_plants.plant_node', '--ros-args', '-p',
+                           'machine:=forestry_crane', '-p',
                            f'params_file:={fitted / "params.yaml"}', '-p', 'duration:=0.2',
                            '-p', 'min_state_subscribers:=0', '-p', 'lockstep_timeout:=0.001'],
-                          capture_output=True, text=True, timeout=120,
-                          env={**__import__('os').environ, 'ROS_DOMAIN_ID': '0',
-                               'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+                          capture_output=True, text=True, timeout=120, env=ros_env)
     assert proc.returncode == 0, proc.stderr
     assert 'finished 200 periods' in proc.stderr + proc.stdout
 

@@ -32,18 +32,34 @@ BAD = [
     ('hydro_controllers.reference_node', 'trajectory:=5', "'trajectory'"),
     ('hydro_controllers.reference_node', 'min_subscribers:=-1', "'min_subscribers'"),
 ]
+# no namespace and no machine named: with several machines installed the node cannot guess
+NO_MACHINE = ['hydro_plants.plant_node', 'hydro_controllers.controller_node',
+              'hydro_controllers.reference_node']
 
 
 @pytest.mark.parametrize('module,override,names', BAD,
                          ids=[f'{m.split(".")[-1]}-{o}' for m, o, _ in BAD])
 def test_a_bad_parameter_is_one_line_and_exit_2(module, override, names, ros_env):
-    proc = subprocess.run([PY, '-m', module, '--ros-args', '-p', override],
+    # in the crane's namespace, as a user starts them: the machine is the namespace's
+    proc = subprocess.run([PY, '-m', module, '--ros-args', '-r', '__ns:=/crane', '-p', override],
                           capture_output=True, text=True, timeout=60, env=ros_env)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode == 2, proc.stderr
     assert 'Traceback' not in proc.stderr
     assert len(lines) == 1, proc.stderr
     assert names in lines[0] and lines[0].startswith(module.split('.')[-1] + ':')
+
+
+@pytest.mark.parametrize('module', NO_MACHINE)
+def test_no_machine_and_no_namespace_names_the_installed_machines(module, ros_env):
+    from hydro_msgs_py.plugins import machine_names
+    proc = subprocess.run([PY, '-m', module, '--ros-args', '-p', 'duration:=1.0'
+                           if module.endswith('plant_node') else 'mode:=lockstep'],
+                          capture_output=True, text=True, timeout=60, env=ros_env)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2, proc.stderr
+    assert len(lines) == 1 and "'machine'" in lines[0], proc.stderr
+    assert all(name in lines[0] for name in machine_names()), lines[0]
 
 
 def _call(node, executor, srv_type, name, request):
