@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create (or refresh) the project's virtual environment in .venv with pinned versions and the
-# four ROS packages installed editable. Idempotent: when requirements.lock and the package
+# six ROS packages installed editable. Idempotent: when requirements.lock and the package
 # manifests are unchanged since the last successful run, it only checks and returns.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -8,7 +8,7 @@ cd "$here"
 PY="${PYTHON:-python3.11}"
 command -v "$PY" >/dev/null 2>&1 || PY=python3
 venv="$here/.venv"
-pkgs=(ros_ws/src/hydro_msgs_py ros_ws/src/hydro_plants ros_ws/src/hydro_controllers ros_ws/src/hydro_identification ros_ws/src/hydro_scenarios)
+pkgs=(ros_ws/src/hydro_msgs_py ros_ws/src/hydro_plants ros_ws/src/hydro_controllers ros_ws/src/hydro_recording ros_ws/src/hydro_identification ros_ws/src/hydro_scenarios)
 
 stamp_of() {
   cat requirements.lock "${pkgs[@]/%//setup.py}" "${pkgs[@]/%//package.xml}" | sha256sum | cut -d' ' -f1
@@ -32,6 +32,6 @@ done
 for tool in "$venv"/lib/hydro_*/hydro-*; do
   [ -e "$tool" ] && ln -sf "$tool" "$venv/bin/$(basename "$tool")"
 done
-"$venv/bin/python" -c "import rclpy, hydro_msgs_py, hydro_plants, hydro_controllers, hydro_identification, hydro_scenarios" 
+"$venv/bin/python" -c "import rclpy, hydro_msgs_py, hydro_plants, hydro_controllers, hydro_recording, hydro_identification, hydro_scenarios" 
 echo "$want" > "$venv/.hydro-setup"
 echo "setup: done ($venv)"

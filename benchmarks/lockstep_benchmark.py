@@ -81,7 +81,7 @@ def bench_bare_graph(tmp: Path, periods: int, spinner: str, codec: str) -> dict:
     nodes = NodeSet(run, domain_id=next_domain())
     bare = [sys.executable, str(HERE / 'bare_graph.py'), '--spinner', spinner, '--codec', codec]
     try:
-        nodes.start('recorder', 'hydro_identification.recorder_node',
+        nodes.start('recorder', 'hydro_recording.recorder_node',
                     {'output': str(run / 'bag'), 'machine': 'forestry_crane'}, namespace='/crane')
         nodes.start_cmd('plant', bare + ['plant', '--periods', str(periods), '--state-subs', '2',
                                          '--clock-subs', '2', '--topic-subs', '1'], ends_run=True)
@@ -115,7 +115,7 @@ def bench_node_set(tmp: Path, periods: int, services: bool, tag: str) -> dict:
     nodes = NodeSet(run, domain_id=next_domain())
     args = SimpleNamespace(mode='lockstep', rate=1000.0)
     try:
-        nodes.start('recorder', 'hydro_identification.recorder_node',
+        nodes.start('recorder', 'hydro_recording.recorder_node',
                     {'output': str(run / 'bag'), 'machine': 'forestry_crane'}, namespace='/crane')
         nodes.start('plant', 'hydro_plants.plant_node', {
             'machine': 'forestry_crane', 'mode': 'lockstep', 'control_rate': 1000.0,

@@ -10,10 +10,10 @@ import pytest
 import yaml
 from rosbags.typesys import Stores, get_typestore
 
-from hydro_identification.bag import open_recording, scan_mcap
-from hydro_identification.errors import (NotARecordingError, TopicNotFoundError,
+from hydro_recording.bag import open_recording, scan_mcap
+from hydro_recording.errors import (NotARecordingError, TopicNotFoundError,
                                          TruncatedRecordingError, TruncatedRecordingWarning)
-from hydro_identification.recorder_node import Rosbag2McapWriter
+from hydro_recording.recorder_node import Rosbag2McapWriter
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
 T0 = 1_700_000_000_000_000_000          # ns

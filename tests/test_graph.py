@@ -14,7 +14,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hydro_identification.bag import open_recording
+from hydro_recording.bag import open_recording
 from hydro_scenarios.run_report import load_run
 from hydro_scenarios.forestry_crane import run_crane
 from hydro_scenarios.orchestration import NodeSet, ScenarioError
@@ -190,7 +190,7 @@ def test_a_healthy_lockstep_run_misses_no_period_and_logs_cleanly(tmp_path):
     nodes = NodeSet(out)
     args = crane_args(duration=1.0)
     try:
-        nodes.start('recorder', 'hydro_identification.recorder_node',
+        nodes.start('recorder', 'hydro_recording.recorder_node',
                     {'output': str(out / 'bag'), 'machine': 'forestry_crane'}, namespace='/crane')
         nodes.start('plant', 'hydro_plants.plant_node', {
             'duration': 1.0, 'summary_path': str(out / 'plant_summary.json'),

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from rosbags.typesys import Stores, get_typestore
 
-from hydro_identification.inspect_cli import hz_statistics, main
-from hydro_identification.recorder_node import Rosbag2McapWriter
+from hydro_recording.inspect_cli import hz_statistics, main
+from hydro_recording.recorder_node import Rosbag2McapWriter
 
 PY = sys.executable
 HELPERS = Path(__file__).parent / 'helpers'
@@ -23,7 +23,7 @@ STORE = get_typestore(Stores.ROS2_JAZZY)
 
 
 def cli(*args: str, env: dict | None = None, timeout: float = 30) -> subprocess.CompletedProcess:
-    return subprocess.run([PY, '-m', 'hydro_identification.inspect_cli', *args], env=env,
+    return subprocess.run([PY, '-m', 'hydro_recording.inspect_cli', *args], env=env,
                           capture_output=True, text=True, timeout=timeout,
                           stdin=subprocess.DEVNULL)
 
@@ -143,7 +143,7 @@ def test_errors_are_one_line_without_traceback(tmp_path):
 
 
 def test_select_field_paths():
-    from hydro_identification.inspect_cli import CliError, select_field
+    from hydro_recording.inspect_cli import CliError, select_field
     msg = STORE.types['sensor_msgs/msg/JointState'](
         STORE.types['std_msgs/msg/Header'](STORE.types['builtin_interfaces/msg/Time'](3, 4), ''),
         ['a', 'b'], np.array([1.5, 2.5]), np.array([]), np.array([]))

@@ -72,8 +72,8 @@ from pathlib import Path
 import pytest
 from rclpy.serialization import serialize_message
 
-from hydro_identification.inspect_cli import main
-from hydro_identification.recorder_node import Rosbag2McapWriter
+from hydro_recording.inspect_cli import main
+from hydro_recording.recorder_node import Rosbag2McapWriter
 
 T0 = 1_704_500_000_123_456_789          # 2024-01-06 00:13:20.123456789 UTC
 GID_A = bytes(range(1, 17))
@@ -402,7 +402,7 @@ def test_libstdcxx_unordered_map_order():
     """The iteration orders J2 and J4 depend on, as GCC's libstdc++ gives them (the values
     were printed by a C++ program built with g++ 12: std::unordered_map filled in the given
     order, then iterated; std::hash<std::string> of the given strings)."""
-    from hydro_identification.bag_info import (rosbag2_channel_order, std_string_hash,
+    from hydro_recording.bag_info import (rosbag2_channel_order, std_string_hash,
                                                std_unordered_map_order)
     assert std_unordered_map_order([1, 2, 3, 4, 5]) == [5, 4, 3, 2, 1]
     assert std_unordered_map_order([6, 5, 4, 3, 2, 1]) == [1, 2, 3, 4, 5, 6]
@@ -550,12 +550,12 @@ def test_bag_info_of_a_killed_recording(tmp_path, capsys):
     (1024 * 1024 - 1, '1024.0 KiB'), (1024 ** 2, '1.0 MiB'), (3 * 1024 ** 3 // 2, '1.5 GiB'),
     (5 * 1024 ** 4, '5.0 TiB'), (1024 ** 5, '1024.0 TiB')])
 def test_file_sizes(size, text):
-    from hydro_identification.bag_info import format_file_size
+    from hydro_recording.bag_info import format_file_size
     assert format_file_size(size) == text     # F4
 
 
 def test_time_formats(india_time):
-    from hydro_identification.bag_info import format_seconds, format_time_point
+    from hydro_recording.bag_info import format_seconds, format_time_point
     assert format_seconds(0) == '0.000000000'
     assert format_seconds(40_000_000) == '0.040000000'
     assert format_seconds(61_000_000_001) == '61.000000001'
@@ -715,7 +715,7 @@ def test_topic_echo_formats_rclpy_messages_the_same_way():
     from diagnostic_msgs.msg import DiagnosticStatus
     from sensor_msgs.msg import Imu
 
-    from hydro_identification.inspect_cli import format_message
+    from hydro_recording.inspect_cli import format_message
     assert format_message(DiagnosticStatus(level=b'\x01', name='x')) == (
         'level: "\\x01"\nname: x\nmessage: \'\'\nhardware_id: \'\'\nvalues: []\n---')
     assert format_message(DiagnosticStatus(level=b'\x01'), 'level') == "b'\\x01'\n---"

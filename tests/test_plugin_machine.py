@@ -322,7 +322,7 @@ def record(out: Path, family: str = 'p', **kw) -> dict:
 def test_closed_loop_through_the_node_graph(plugin_graph, tmp_path):
     from hydro_controllers.registry import make_controller
     from hydro_controllers.trajectories import make_trajectory
-    from hydro_identification.bag import open_recording
+    from hydro_recording.bag import open_recording
     from hydro_scenarios.run_report import load_run
     from hydro_scenarios.inprocess import run_lockstep
     s = record(tmp_path / 'run', duration=6.0, seed=1)

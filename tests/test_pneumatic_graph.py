@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hydro_identification.bag import open_recording
+from hydro_recording.bag import open_recording
 from hydro_scenarios.run_report import load_run
 from hydro_scenarios.pneumatic_cylinder import experiment as pn
 from hydro_scenarios.runs import run_machine

@@ -1,6 +1,6 @@
 """Recorder tests: the writer alone, and the recorder node as a real process over DDS.
 
-Integration tests run the recorder (``python -m hydro_identification.recorder_node``) and a
+Integration tests run the recorder (``python -m hydro_recording.recorder_node``) and a
 counting publisher (``tests/helpers/publish_counted.py``) as separate processes on a domain
 reserved for the test, discovery on localhost only, and compare what was published with what
 the recording holds, read back with our reader, rosbags and the mcap library.
@@ -18,9 +18,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from hydro_identification.bag import open_recording
-from hydro_identification.errors import OutputExistsError, TruncatedRecordingWarning
-from hydro_identification.recorder_node import (BadParameter, Rosbag2McapWriter,
+from hydro_recording.bag import open_recording
+from hydro_recording.errors import OutputExistsError, TruncatedRecordingWarning
+from hydro_recording.recorder_node import (BadParameter, Rosbag2McapWriter,
                                                 SimTimeline, _string_list,
                                                 message_definition, qos_to_dict,
                                                 subscription_qos)
@@ -40,7 +40,7 @@ def wait_for(cond, timeout: float, what: str) -> None:
 
 
 def start_recorder(out: Path, env: dict, children: list, log: Path, **params) -> subprocess.Popen:
-    args = [PY, '-m', 'hydro_identification.recorder_node', '--ros-args',
+    args = [PY, '-m', 'hydro_recording.recorder_node', '--ros-args',
             '-p', f'output:={out}']
     for key, value in params.items():
         args += ['-p', f'{key}:={value}']
@@ -384,7 +384,7 @@ def test_existing_output_is_a_clear_error_and_untouched(tmp_path, ros_env, child
     out = tmp_path / 'taken'
     out.mkdir()
     (out / 'data.bin').write_bytes(b'\x00' * 10)
-    proc = subprocess.Popen([PY, '-m', 'hydro_identification.recorder_node', '--ros-args',
+    proc = subprocess.Popen([PY, '-m', 'hydro_recording.recorder_node', '--ros-args',
                              '-p', f'output:={out}', '-p', "topics:=['/a']"],
                             env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)
@@ -410,7 +410,7 @@ def test_existing_output_is_a_clear_error_and_untouched(tmp_path, ros_env, child
 def test_a_bad_parameter_is_one_line_naming_it_and_exit_2(tmp_path, ros_env, children, param,
                                                           name):
     out = tmp_path / 'bag'
-    args = [PY, '-m', 'hydro_identification.recorder_node', '--ros-args',
+    args = [PY, '-m', 'hydro_recording.recorder_node', '--ros-args',
             '-p', f'output:={out}', '-p', param]
     if not param.startswith(('machine', 'topics')):
         args += ['-p', "topics:=['/a']"]
@@ -466,7 +466,7 @@ def test_close_after_the_context_is_gone_does_not_log_to_rosout(tmp_path, ros_en
     out = tmp_path / 'bag'
     script = (
         'import rclpy\n'
-        'from hydro_identification.recorder_node import RecorderNode\n'
+        'from hydro_recording.recorder_node import RecorderNode\n'
         f"rclpy.init(args=['rec', '--ros-args', '-p', 'output:={out}', '-p', "
         "\"topics:=['/a']\"])\n"
         'rec = RecorderNode()\n'
@@ -497,7 +497,7 @@ def test_parameter_services_answer_while_recording(tmp_path, ros_env, children):
     out = tmp_path / 'bag'
     log = tmp_path / 'recorder.log'
     rec = subprocess.Popen(
-        [PY, '-m', 'hydro_identification.recorder_node', '--ros-args', '-r', f'__ns:={ns}',
+        [PY, '-m', 'hydro_recording.recorder_node', '--ros-args', '-r', f'__ns:={ns}',
          '-p', f'output:={out}', '-p', f"topics:=['{ns}/joint_states']", '-p',
          'flush_period:=0.25'], env=ros_env, stdout=log.open('w'), stderr=subprocess.STDOUT,
         stdin=subprocess.DEVNULL, start_new_session=True)

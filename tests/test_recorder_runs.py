@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 import yaml
 
-from hydro_identification.bag import open_recording
+from hydro_recording.bag import open_recording
 from hydro_scenarios.forestry_crane import run_crane
 
 def crane_args(**kw):

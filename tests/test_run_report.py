@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hydro_controllers import metrics
-from hydro_identification.recorder_node import Rosbag2McapWriter
+from hydro_recording.recorder_node import Rosbag2McapWriter
 from hydro_scenarios.run_report import (join_reference, load_run, render_markdown,
                                              write_run_report)
 from hydro_msgs_py import cdr

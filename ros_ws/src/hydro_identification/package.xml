@@ -3,7 +3,7 @@
 <package format="3">
   <name>hydro_identification</name>
   <version>0.1.0</version>
-  <description>Recording, inspection, identification, diagnosis and reports.</description>
+  <description>Identification: hydro-identify (fit, validate, diagnose), topic maps, signals, conditioning, output error, diagnosis.</description>
   <maintainer email="hydro@example.org">hydro developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <exec_depend>hydro_msgs_py</exec_depend>
   <exec_depend>hydro_plants</exec_depend>
   <exec_depend>hydro_controllers</exec_depend>
+  <exec_depend>hydro_recording</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

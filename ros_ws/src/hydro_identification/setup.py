@@ -1,5 +1,5 @@
-"""ament_python package hydro_identification: Recording, inspection, identification,
-diagnosis and reports."""
+"""ament_python package hydro_identification: identification (hydro-identify: fit, validate,
+diagnose), topic maps and signals, conditioning, output error, diagnosis."""
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -20,12 +20,11 @@ setup(
     zip_safe=True,
     maintainer='hydro developers',
     maintainer_email='hydro@example.org',
-    description='Recording, inspection, identification, diagnosis and reports.',
+    description='Identification: hydro-identify (fit, validate, diagnose), topic maps, signals, '
+                'conditioning, output error, diagnosis.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'recorder = hydro_identification.recorder_node:main',
-            'hydro-inspect = hydro_identification.inspect_cli:main',
             'hydro-identify = hydro_identification.identify_cli:main',
         ],
         # the identification models of this package's machines, as plug-ins

@@ -8,7 +8,15 @@
   <license>Apache-2.0</license>
 
 
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>hydro_msgs_py</exec_depend>
+  <exec_depend>hydro_plants</exec_depend>
+  <exec_depend>hydro_controllers</exec_depend>
+  <exec_depend>hydro_recording</exec_depend>
+  <exec_depend>hydro_identification</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -268,7 +268,7 @@ def cmd_validate(args) -> int:
 def recorded_mode(recording: Path, model) -> str:
     """'lockstep'/'realtime' from our plant's status topic, '' for foreign recordings."""
     try:
-        from hydro_identification.bag import open_recording
+        from hydro_recording.bag import open_recording
         from hydro_msgs_py.interfaces import machine_interface
         rec = open_recording(recording)
         topic = machine_interface(model.name).plant_status

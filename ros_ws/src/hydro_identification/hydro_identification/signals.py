@@ -24,7 +24,7 @@ What it holds
 * :func:`default_map` -- the map of our own recordings, made from the machine's
   :class:`~hydro_msgs_py.interfaces.MachineInterface` (so every machine has one).
 * :func:`load_signals` -- reads the signals (one pass over the recording, decoding by
-  :mod:`hydro_identification.bag`) into a :class:`SignalSet` of raw ``(stamp_ns, value)``
+  :mod:`hydro_recording.bag`) into a :class:`SignalSet` of raw ``(stamp_ns, value)``
   series, cleaned and checked: non-finite values dropped and counted, out-of-order messages
   sorted and counted, duplicated stamps reduced to their first message and counted, gaps
   (intervals longer than 1.5 median periods) listed.
@@ -45,7 +45,7 @@ each grid interval ``[t, t + period)`` still gets the command issued at its star
 ``values['command'][k]`` is the input held over sample ``k`` as simulations expect.
 ``zoh_tolerance=0`` gives the strict previous-sample hold.
 
-Everything is plain Python and numpy; the recording is read by :mod:`hydro_identification.bag`
+Everything is plain Python and numpy; the recording is read by :mod:`hydro_recording.bag`
 (no ROS import). Errors a user can cause are :class:`~hydro_identification.errors.SignalError`
 subclasses with one-line messages naming what is wrong.
 """
@@ -60,7 +60,7 @@ from typing import Any, Iterable, Iterator, Literal, Mapping, Sequence
 import numpy as np
 import yaml
 
-from .bag import Recording, open_recording
+from hydro_recording.bag import Recording, open_recording
 from .errors import (FieldNotFoundError, MapError, SignalDataError, SignalTopicNotFoundError)
 
 TimeBase = Literal['header', 'log']
@@ -595,7 +595,7 @@ def load_signals(recording_path: 'str | Path | Recording',
     """Read the signals of ``topic_map`` (all, or the names in ``signals``) from a recording.
 
     ``recording_path``: a rosbag2 directory, a bare ``.mcap`` or an opened
-    :class:`~hydro_identification.bag.Recording`. ``topic_map``: a :class:`TopicMap`, its
+    :class:`~hydro_recording.bag.Recording`. ``topic_map``: a :class:`TopicMap`, its
     mapping, a YAML path, or None for our own recordings (the machine is recognised from the
     topics and :func:`default_map` used). Optional signals whose topic or field is absent are
     skipped (listed in :attr:`SignalSet.skipped`) unless named in ``signals``.
@@ -605,7 +605,7 @@ def load_signals(recording_path: 'str | Path | Recording',
     the recording's), :class:`~hydro_identification.errors.FieldNotFoundError` (names the path
     and the type's fields), :class:`~hydro_identification.errors.SignalDataError` (no message,
     every value non-finite, fewer than ``min_samples`` usable samples), :class:`MapError`;
-    :func:`~hydro_identification.bag.open_recording`'s errors for what is not a recording.
+    :func:`~hydro_recording.bag.open_recording`'s errors for what is not a recording.
     """
     rec = recording_path if isinstance(recording_path, Recording) else \
         open_recording(recording_path)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hydro_controllers import metrics
-from hydro_identification.bag import open_recording
+from hydro_recording.bag import open_recording
 from hydro_msgs_py.interfaces import machine_interface
 
 NS = 1_000_000_000

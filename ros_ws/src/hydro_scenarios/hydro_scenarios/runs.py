@@ -133,7 +133,7 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
         if record:
             # lockstep: log times in simulation time (as `ros2 bag record --use-sim-time`),
             # /clock expected; realtime: wall-clock log times and no /clock to expect
-            nodes.start('recorder', 'hydro_identification.recorder_node',
+            nodes.start('recorder', 'hydro_recording.recorder_node',
                         {'output': str(out / 'bag'), 'machine': machine,
                          'use_sim_time': lockstep}, namespace=namespace)
         summary_path = out / 'plant_summary.json'

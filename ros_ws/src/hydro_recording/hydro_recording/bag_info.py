@@ -351,7 +351,7 @@ def _channel_entries(info: Any) -> list[TopicEntry]:
 
 
 def summary_of(rec: Any, given_path: str) -> BagSummary:
-    """The :class:`BagSummary` of an opened :class:`~hydro_identification.bag.Recording`.
+    """The :class:`BagSummary` of an opened :class:`~hydro_recording.bag.Recording`.
 
     A directory with ``metadata.yaml`` shows what ``metadata.yaml`` says (as rosbag2 does,
     even when a file is damaged); a bare MCAP file (or a directory without metadata) shows

@@ -12,9 +12,9 @@ rosbags is the fallback for topics recorded without schema.
 A file that ends early (a recorder killed with SIGKILL leaves no summary and no footer) or that
 is corrupt in its middle is read up to the damage: the recording is marked ``truncated``, its
 ``problem`` says where and after how many messages, and a
-:class:`~hydro_identification.errors.TruncatedRecordingWarning` is issued when it is opened.
+:class:`~hydro_recording.errors.TruncatedRecordingWarning` is issued when it is opened.
 ``messages(topic, strict=True)`` raises
-:class:`~hydro_identification.errors.TruncatedRecordingError` after the readable messages
+:class:`~hydro_recording.errors.TruncatedRecordingError` after the readable messages
 instead.
 
 Pure reading code: no ROS import, works without DDS.

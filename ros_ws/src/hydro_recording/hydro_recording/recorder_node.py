@@ -17,15 +17,15 @@ Crash safety: the MCAP chunk in progress is finished and flushed to the operatin
 ``flush_period`` seconds, and ``metadata.yaml`` is rewritten atomically (temporary file +
 rename) at start, whenever a topic is added, and at every flush. A recorder killed with
 SIGKILL therefore leaves an MCAP file without footer that is readable up to its last flush
-(:func:`hydro_identification.bag.open_recording` reads it and says it is truncated). On
+(:func:`hydro_recording.bag.open_recording` reads it and says it is truncated). On
 SIGINT/SIGTERM the recorder drains what is queued, writes the summary, footer and final
 metadata, and exits 0.
 
 Run it as its own process::
 
-    python -m hydro_identification.recorder_node --ros-args -p output:=run/bag \\
+    python -m hydro_recording.recorder_node --ros-args -p output:=run/bag \\
         -p topics:="['/clock','/crane/joint_states']"
-    python -m hydro_identification.recorder_node --ros-args -p output:=run/bag \\
+    python -m hydro_recording.recorder_node --ros-args -p output:=run/bag \\
         -p machine:=forestry_crane
 
 Parameters: ``output`` (directory, must not exist or be empty; default
@@ -164,7 +164,7 @@ def qos_to_dict(qos: Any) -> dict[str, Any]:
 def prepare_output(path: Path) -> None:
     """Check that ``path`` does not exist or is an empty directory, and create it.
 
-    Raises :class:`~hydro_identification.errors.OutputExistsError` otherwise: an existing
+    Raises :class:`~hydro_recording.errors.OutputExistsError` otherwise: an existing
     recording (or anything else) is never overwritten.
     """
     from .errors import OutputExistsError
@@ -995,7 +995,7 @@ class RecorderNode:
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run hydro_identification recorder`` / ``python -m ...``.
+    """Entry point of ``ros2 run hydro_recording recorder`` / ``python -m ...``.
 
     Exit codes: 0 closed cleanly, 1 failed while recording, 2 bad arguments or parameters
     (one line on stderr naming the parameter; nothing created on disk).
