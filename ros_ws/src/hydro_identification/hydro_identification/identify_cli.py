@@ -39,6 +39,9 @@ def say(msg: str) -> None:
     print(f'hydro-identify: {msg}', file=sys.stderr, flush=True)
 
 
+MIN_SAMPLES = 2000     # samples a fit's estimation part and a diagnosis need at least
+
+
 def _prepare_out(path: Path) -> Path:
     if path.exists() and any(path.iterdir()):
         raise UserError(f'output folder {path} exists and is not empty; choose another --out')
@@ -115,10 +118,11 @@ def cmd_fit(args) -> int:
         raise UserError('--validation-fraction must be in [0, 0.9)')
     est, val = uni.split(1.0 - args.validation_fraction) if args.validation_fraction > 0 \
         else (uni, None)
-    if len(est.t) < 2000:
+    if len(est.t) < MIN_SAMPLES:
         raise UserError(f'the record is too short: {len(est.t)} samples for estimation '
-                        f'({est.t[-1] if len(est.t) else 0:.2f} s); record at least 10 s of '
-                        'periodic valve inputs')
+                        f'({est.t[-1] if len(est.t) else 0:.2f} s); record at least '
+                        f'{MIN_SAMPLES} samples ({MIN_SAMPLES * uni.period:.1f} s at '
+                        f'{1 / uni.period:.0f} Hz) of periodic valve inputs for estimation')
     say(f'{len(uni.t)} samples at {1 / uni.period:.0f} Hz; conditioning ({args.smoother})')
     cond = model.condition(est, params, args.smoother)
     period = est.period
@@ -292,8 +296,10 @@ def cmd_diagnose(args) -> int:
     params = model.load_params(args.params)
     say(f'reading {args.recording}')
     uni = load_uniform(args.recording, args.map, model)
-    if len(uni.t) < 2000:
-        raise UserError(f'the record is too short for a diagnosis: {len(uni.t)} samples')
+    if len(uni.t) < MIN_SAMPLES:
+        raise UserError(f'the record is too short for a diagnosis: {len(uni.t)} samples; at '
+                        f'least {MIN_SAMPLES} ({MIN_SAMPLES * uni.period:.1f} s at '
+                        f'{1 / uni.period:.0f} Hz)')
     cond = model.condition(uni, params, args.smoother)
     mode = recorded_mode(args.recording, model)
     delay = 1 if mode == 'realtime' else 0   # the plant applies a realtime command one tick later

@@ -10,7 +10,7 @@ have) and the plant's summary (watchdog, bad-command and realtime counters), and
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +40,13 @@ class RunData:
     reference_join: str = 'exact'    # 'exact' (lockstep) or 'interpolated' (realtime)
     pressure_reference: str = 'gauge'
     t0_s: float = 0.0                # stamp of the first measurement (s): t = stamp - t0_s
+    # every joint and command channel by the interface's names (the fields above are the
+    # first joint's and the first channel's)
+    positions: dict[str, np.ndarray] = field(default_factory=dict)
+    references: dict[str, np.ndarray] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+    commands: dict[str, np.ndarray] = field(default_factory=dict)
+    oscillation_pressure: str | None = None   # the pressure whose oscillation is reported
 
 
 def _stamp(msg) -> int:
@@ -84,29 +91,50 @@ def join_reference(stamps: np.ndarray, ref_stamps: np.ndarray, ref_pos: np.ndarr
     return out, ('exact' if exact.sum() >= 0.5 * n else 'interpolated')
 
 
+def _by_name(names, values, order) -> dict[str, float]:
+    """name -> value of a message's arrays: by its ``name`` list when it has one, else by
+    position in the interface's ``order``."""
+    if names:
+        return {n: float(v) for n, v in zip(names, values)}
+    return {n: float(v) for n, v in zip(order, values)}
+
+
 def load_run(bag_dir: Path, machine: str) -> RunData:
-    """Read a run's recording into arrays joined on the joint-state stamps."""
+    """Read a run's recording into arrays joined on the joint-state stamps: every joint's
+    position and reference, every command channel (by the names the messages carry, or in
+    the interface's order), every pressure."""
     mi = machine_interface(machine)
     rec = open_recording(bag_dir)
-    js = {}
+    js: dict[int, dict[str, float]] = {}
     for _, _, msg in rec.messages(mi.joint_states):
-        js.setdefault(_stamp(msg), float(msg.position[0]))
+        js.setdefault(_stamp(msg), _by_name(list(msg.name), msg.position, mi.joints))
     stamps = np.array(sorted(js), dtype=np.int64)
     idx = {s: i for i, s in enumerate(stamps)}
     n = len(stamps)
-    rst, rpo = [], []
+    rst: list[int] = []
+    rpo: dict[str, list[float]] = {j: [] for j in mi.joints}
     for _, _, msg in rec.messages(mi.reference):
         if len(msg.points) and len(msg.points[0].positions):
+            vals = _by_name(list(msg.joint_names), msg.points[0].positions, mi.joints)
             rst.append(_stamp(msg))
-            rpo.append(float(msg.points[0].positions[0]))
-    ref, join = join_reference(stamps, np.array(rst, dtype=np.int64), np.array(rpo))
-    cmd = np.full(n, np.nan)
+            for j in mi.joints:
+                rpo[j].append(vals.get(j, np.nan))
+    refs, join = {}, 'exact'
+    for j in mi.joints:
+        refs[j], jn = join_reference(stamps, np.array(rst, dtype=np.int64), np.array(rpo[j]))
+        if j == mi.joints[0]:
+            join = jn
+    cmds = {c: np.full(n, np.nan) for c in mi.commands}
     src = [''] * n
     for _, _, msg in rec.messages(mi.command):
         i = idx.get(_stamp(msg))
-        if i is not None and np.isnan(cmd[i]) and len(msg.position):
-            cmd[i] = float(msg.position[0])
-            src[i] = msg.header.frame_id
+        if i is None or not len(msg.position):
+            continue
+        for c, v in _by_name(list(msg.name), msg.position, mi.commands).items():
+            if c in cmds and np.isnan(cmds[c][i]):    # the first answer of each channel
+                cmds[c][i] = v
+                if c == mi.commands[0]:
+                    src[i] = msg.header.frame_id
     pressures = {}
     for name in mi.pressures:
         arr = np.full(n, np.nan)
@@ -127,51 +155,75 @@ def load_run(bag_dir: Path, machine: str) -> RunData:
     t = (stamps - t0) / NS
     for c in claims:   # on the run's time line (s from the first measurement)
         c['t'] = c['t'] - t0 / NS
-    return RunData(t, np.array([js[s] for s in stamps]), ref, cmd, src, pressures, counts,
-                   claims, mi.joints[0], mi.joint_units[0], join,
-                   getattr(mi, 'pressure_reference', 'gauge'), t0 / NS)
+    positions = {j: np.array([js[s].get(j, np.nan) for s in stamps]) for j in mi.joints}
+    units = dict(zip(mi.joints, mi.joint_units))
+    first, channel = mi.joints[0], mi.commands[0]
+    osc = (mi.control_pressures or mi.pressures or (None,))[0]
+    return RunData(t, positions[first], refs[first], cmds[channel], src, pressures, counts,
+                   claims, first, units.get(first, ''), join,
+                   getattr(mi, 'pressure_reference', 'gauge'), t0 / NS, positions, refs, units,
+                   cmds, osc)
+
+
+def _tracking(position: np.ndarray, reference: np.ndarray, t: np.ndarray) -> dict[str, Any]:
+    """RMSE, max error and settling of one joint where its reference is known."""
+    ok = ~np.isnan(reference) & ~np.isnan(position)
+    if ok.sum() < 2:
+        return {'rmse': None, 'max_error': None, 'settling_band': None,
+                'settling_time_s': None,
+                'settling': {'verdict': 'no_reference', 'settle_from_s': None,
+                             'settling_time_s': None, 'max_error_at_rest': None}}
+    e = position[ok] - reference[ok]
+    band = metrics.settling_band(reference[ok])
+    if band > 0:
+        st = metrics.settling_after_motion(t[ok], reference[ok], e, band)
+    else:
+        st = {'verdict': 'reference_never_moves', 'settle_from_s': None,
+              'settling_time_s': None, 'max_error_at_rest': None}
+    return {'rmse': metrics.rmse(e), 'max_error': metrics.max_abs_error(e),
+            'settling_band': band, 'settling': st, 'settling_time_s': st['settling_time_s']}
 
 
 def compute_metrics(d: RunData, unit: str = 'rad') -> dict[str, Any]:
-    """Tracking metrics on the samples where the reference is known (module doc)."""
-    ok = ~np.isnan(d.reference)
+    """Tracking metrics on the samples where the reference is known (module doc): of the
+    first joint and command channel at the top level and, with several, of each under
+    ``joints`` / ``channels``."""
     u_ok = ~np.isnan(d.command)
     span = float(d.t[-1] - d.t[0]) if len(d.t) > 1 else 1.0
     out: dict[str, Any] = {
         'samples': int(len(d.t)),
-        'samples_with_reference': int(ok.sum()),
+        'samples_with_reference': int((~np.isnan(d.reference)).sum()),
         'reference_join': d.reference_join,
         'unit': unit,
         'chattering_index_per_s': (metrics.chattering_index(d.command[u_ok], duration=span)
                                    if u_ok.sum() > 1 else None),
         'command_missing': int((~u_ok).sum()),
     }
-    if ok.sum() >= 2:
-        e = d.position[ok] - d.reference[ok]
-        t = d.t[ok]
-        band = metrics.settling_band(d.reference[ok])
-        out.update(rmse=metrics.rmse(e), max_error=metrics.max_abs_error(e),
-                   settling_band=band)
-        if band > 0:
-            st = metrics.settling_after_motion(t, d.reference[ok], e, band)
-        else:
-            st = {'verdict': 'reference_never_moves', 'settle_from_s': None,
-                  'settling_time_s': None, 'max_error_at_rest': None}
-        out['settling'] = st
-        out['settling_time_s'] = st['settling_time_s']
-    else:
-        out.update(rmse=None, max_error=None, settling_band=None, settling_time_s=None,
-                   settling={'verdict': 'no_reference', 'settle_from_s': None,
-                             'settling_time_s': None, 'max_error_at_rest': None},
-                   note='no reference could be joined to the joint states: tracking '
-                        'metrics are not available')
-    pa = d.pressures.get('chamber_a')
-    if pa is not None:
-        okp = ~np.isnan(pa)
+    out.update(_tracking(d.position, d.reference, d.t))
+    if out['rmse'] is None:
+        out['note'] = ('no reference could be joined to the joint states: tracking metrics '
+                       'are not available')
+    if len(d.positions) > 1:
+        out['joints'] = {j: {**_tracking(d.positions[j], d.references[j], d.t),
+                             'unit': d.units.get(j, '')} for j in d.positions}
+    if len(d.commands) > 1:
+        chans = {}
+        for c, u in d.commands.items():
+            ok = ~np.isnan(u)
+            chans[c] = {'chattering_index_per_s': (metrics.chattering_index(u[ok],
+                                                                            duration=span)
+                                                   if ok.sum() > 1 else None),
+                        'command_missing': int((~ok).sum())}
+        out['channels'] = chans
+    name = d.oscillation_pressure
+    p = d.pressures.get(name) if name else None
+    if p is not None:
+        okp = ~np.isnan(p)
         if okp.sum() >= 4:
-            # 2-50 Hz: the hydraulic mode (~6 Hz) and chattering, not the transducer's noise
+            # 2-50 Hz: a hydraulic or pneumatic mode and chattering, not the transducer noise
             out['pressure_oscillation_pa'] = metrics.pressure_oscillation(
-                d.t[okp], pa[okp], f_low=2.0, f_high=50.0)
+                d.t[okp], p[okp], f_low=2.0, f_high=50.0)
+            out['pressure_oscillation_of'] = name
     return out
 
 
@@ -187,12 +239,17 @@ def _plots(d: RunData, out: Path, title: str, band: float | None = None) -> list
         plt.close(fig)
         files.append(name)
 
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(d.t, d.reference, 'k--', lw=1, label='reference')
-    ax.plot(d.t, d.position, lw=1, label='measured (encoder)')
-    ax.set(xlabel='time [s]', ylabel=f'{d.joint} [{d.unit}]', title=f'{title}: tracking')
-    ax.legend()
-    ax.grid(alpha=.3)
+    joints = list(d.positions) or [d.joint]
+    fig, axes = plt.subplots(len(joints), 1, figsize=(8, 0.5 + 3.0 * len(joints)), sharex=True,
+                             squeeze=False)
+    for ax, j in zip(axes[:, 0], joints):
+        ax.plot(d.t, d.references.get(j, d.reference), 'k--', lw=1, label='reference')
+        ax.plot(d.t, d.positions.get(j, d.position), lw=1, label='measured (encoder)')
+        ax.set_ylabel(f'{j} [{d.units.get(j, d.unit)}]')
+        ax.legend()
+        ax.grid(alpha=.3)
+    axes[0, 0].set_title(f'{title}: tracking')
+    axes[-1, 0].set_xlabel('time [s]')
     save(fig, 'tracking.png')
     fig, ax = plt.subplots(figsize=(8, 3.5))
     e = 1e3 * (d.position - d.reference)
@@ -223,12 +280,15 @@ def _plots(d: RunData, out: Path, title: str, band: float | None = None) -> list
     ax.grid(alpha=.3)
     save(fig, 'error.png')
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(d.t, d.command, lw=0.6)
+    for c, u in (d.commands or {'command': d.command}).items():
+        ax.plot(d.t, u, lw=0.6, label=c)
+    if len(d.commands) > 1:
+        ax.legend(fontsize=8, loc='upper right')
     for c in d.claims:
         ax.axvline(c['t'], color='r', lw=0.8, ls=':')
         ax.text(c['t'], 0.95, f" {c['controller']}", color='r', fontsize=8,
                 transform=ax.get_xaxis_transform())
-    ax.set(xlabel='time [s]', ylabel='valve command [-]', title=f'{title}: command')
+    ax.set(xlabel='time [s]', ylabel='command', title=f'{title}: command')
     ax.grid(alpha=.3)
     save(fig, 'command.png')
     names = list(d.pressures)
@@ -363,10 +423,17 @@ def render_markdown(r: dict[str, Any]) -> str:
               f"| chattering index (command total variation) | "
               f"{'n/a' if chat is None else f'{chat:.3f} 1/s'} |"]
     if 'pressure_oscillation_pa' in m:
-        lines.append(f"| chamber A pressure oscillation (2-50 Hz RMS) | "
-                     f"{m['pressure_oscillation_pa'] / 1e5:.3f} bar |")
+        lines.append(f"| {m.get('pressure_oscillation_of', 'pressure')} pressure oscillation "
+                     f"(2-50 Hz RMS) | {m['pressure_oscillation_pa'] / 1e5:.3f} bar |")
     lines += [f"| joint-state samples without a recorded command | {m['command_missing']} of "
               f"{m['samples']} |"]
+    for j, jm in (m.get('joints') or {}).items():
+        lines += [f"| {j}: RMSE / max error | {_milli(jm.get('rmse'), jm['unit'])} / "
+                  f"{_milli(jm.get('max_error'), jm['unit'])} |"]
+    for c, cm in (m.get('channels') or {}).items():
+        ch = cm.get('chattering_index_per_s')
+        lines += [f"| {c}: chattering index / samples without a command | "
+                  f"{'n/a' if ch is None else f'{ch:.3f} 1/s'} / {cm['command_missing']} |"]
     if m.get('reference_join') == 'interpolated':
         lines += ['', 'Realtime: the reference is stamped one period ahead of the measurement '
                   'it answers and the plant stamps its ticks with the wall clock, so the '
