@@ -1,5 +1,6 @@
 """Golden trajectories of the nominal crane model, made with commit 9bc252f (before the effects
-library): tests/test_effects.py checks that neutral effects reproduce them. Not to be re-run."""
+library): tests/forestry_crane/test_effects.py checks that neutral effects reproduce them. Not
+to be re-run."""
 import numpy as np
 from hydro_plants.forestry_crane import ForestryCrane, load_crane_params
 p = load_crane_params()

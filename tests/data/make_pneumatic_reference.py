@@ -1,6 +1,6 @@
 """Golden trajectories of the nominal pneumatic cylinder model, made before its effects library
-(branch pneu-ident, on top of commit 584ae79): tests/test_pneumatic_effects.py checks that
-neutral effects reproduce them bit for bit. Not to be re-run."""
+(branch pneu-ident, on top of commit 584ae79): tests/pneumatic_cylinder/test_pneumatic_effects.py
+checks that neutral effects reproduce them bit for bit. Not to be re-run."""
 import numpy as np
 from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_params
 p = load_pneumatic_params()

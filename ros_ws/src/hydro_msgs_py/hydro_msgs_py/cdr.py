@@ -11,8 +11,8 @@ types, plain CDR (XCDR1) as rmw implementations use for ROS types: a 4-byte enca
 header (``00 01`` little endian, ``00 00`` big endian), then the fields, each primitive aligned
 to its size relative to the end of the header; strings as uint32 length (with the terminating
 NUL) + bytes + NUL; sequences as uint32 count + elements (OMG DDS-XTypes 1.3, Sect. 7.4.3
-"Extended CDR encoding version 1"). ``tests/test_cdr.py`` checks every codec against rclpy's
-own serialisation in both directions.
+"Extended CDR encoding version 1"). ``tests/hydro_msgs_py/test_cdr.py`` checks every codec
+against rclpy's own serialisation in both directions.
 
 Decoders accept either endianness and trailing bytes (rclpy's buffers may carry alignment
 padding at the end) and raise :class:`CdrError` on anything malformed, so a node can reject a

@@ -13,8 +13,8 @@ run, in the order the lockstep protocol runs them, without DDS:
   law answers neutral.
 
 With the same parameter file, seed, trajectory and controller file, a run here and a lockstep
-run of the node graph give the same samples (tests/test_pneumatic_graph.py checks it). This
-is the one in-process loop of every machine.
+run of the node graph give the same samples (tests/pneumatic_cylinder/test_pneumatic_graph.py
+checks it). This is the one in-process loop of every machine.
 """
 from __future__ import annotations
 

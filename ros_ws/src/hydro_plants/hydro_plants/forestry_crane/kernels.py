@@ -47,7 +47,7 @@ from hydro_plants.forestry_crane.params import INDEX, SPEC, VECTOR_FIELDS
 from hydro_plants.paramspec import refresh_stale_numba_cache
 
 # parameter indices: positions in the vector of params.SPEC (module-level ints, which numba
-# compiles as constants; tests/test_paramspec.py checks every one against the spec)
+# compiles as constants; tests/hydro_plants/test_paramspec.py checks every one against the spec)
 TH1, TH2, TH3, TH4 = INDEX['th1'], INDEX['th2'], INDEX['th3'], INDEX['th4']
 Q3, GRAV = INDEX['q3'], INDEX['gravity']
 A_, B_, PHI0, LMIN, STROKE = (INDEX['a'], INDEX['b'], INDEX['phi0'], INDEX['l_min'],

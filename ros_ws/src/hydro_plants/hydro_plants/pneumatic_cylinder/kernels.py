@@ -53,7 +53,7 @@ from hydro_plants.pneumatic_cylinder.params import INDEX, SPEC, VECTOR_FIELDS
 from hydro_plants.pneumatic_cylinder.valve import chamber_flow, edge_flow, openings
 
 # parameter indices: positions in the vector of params.SPEC (module-level ints, which numba
-# compiles as constants; tests/test_paramspec.py checks every one against the spec)
+# compiles as constants; tests/hydro_plants/test_paramspec.py checks every one against the spec)
 AA, AB = INDEX['area_a'], INDEX['area_b']
 YA0, YB0, HALF = INDEX['length_a'], INDEX['length_b'], INDEX['half_stroke']
 MASS, FL = INDEX['moving_mass'], INDEX['gravity_force']

@@ -18,7 +18,7 @@ from hydro_scenarios.run_report import (join_reference, load_run, render_markdow
 from hydro_msgs_py import cdr
 from hydro_msgs_py.interfaces import machine_interface
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PY = sys.executable
 NS = 1_000_000_000
 T_WALL = 1_765_000_000 * NS       # a wall-clock epoch, as realtime stamps are

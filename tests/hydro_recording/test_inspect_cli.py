@@ -18,7 +18,7 @@ from hydro_recording.inspect_cli import hz_statistics, main
 from hydro_recording.recorder_node import Rosbag2McapWriter
 
 PY = sys.executable
-HELPERS = Path(__file__).parent / 'helpers'
+HELPERS = Path(__file__).resolve().parents[1] / 'helpers'
 STORE = get_typestore(Stores.ROS2_JAZZY)
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from hydro_scenarios.orchestration import NodeSet
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PY = sys.executable
 
 

@@ -268,9 +268,9 @@ def test_null_case_names_nothing():
 # --- (d) the two leakages told apart ------------------------------------------------------------
 # On the crane, chamber B is vented to tank through its hose, so a leak out of chamber A and one
 # across the piston into B drain chamber A alike and are not distinguishable
-# (tests/test_diagnosis.py). Here both chambers are pressurised by the valve: a leak across the
-# piston seal pulls the two pressures together, a leak past the sealing band of the slotted
-# barrel lowers both. Either hidden at its typical size (5e-11 m^3/(s Pa), about 2 L/min of
+# (tests/forestry_crane/test_diagnosis.py). Here both chambers are pressurised by the valve:
+# a leak across the piston seal pulls the two pressures together, a leak past the sealing band
+# of the slotted barrel lowers both. Either hidden at its typical size (5e-11 m^3/(s Pa), about 2 L/min of
 # free air at 0.6 MPa) is named, alone (the other is not within the indistinguishable margin),
 # sized within 10 %, and the pressure gaps shrink at least fivefold.
 

@@ -19,7 +19,7 @@ from hydro_scenarios.run_report import load_run
 from hydro_scenarios.forestry_crane import run_crane
 from hydro_scenarios.orchestration import NodeSet, ScenarioError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PY = sys.executable
 
 

@@ -92,7 +92,8 @@ def worst_gap(g: dict) -> float:
 # Hidden external leakage is found at its size and reported indistinguishable from internal
 # leakage (test_indistinguishable_leakages_are_reported_as_such below); the two are told apart,
 # each named alone, on the pneumatic cylinder, whose chambers are both pressurised
-# (tests/test_pneumatic_identification.py::test_hidden_leakage_is_told_apart_...).
+# (tests/pneumatic_cylinder/test_pneumatic_identification.py::
+# test_hidden_leakage_is_told_apart_...).
 NOT_SEPARABLE_HERE = {'external_leakage'}
 
 

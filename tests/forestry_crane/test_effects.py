@@ -30,7 +30,7 @@ NAMES = ('coulomb_friction', 'viscous_friction', 'stribeck_friction', 'friction_
          'internal_leakage', 'external_leakage', 'transport_delay', 'sensor_bias', 'backlash',
          'structural_compliance', 'payload_mass')
 LIB = effects_for('forestry_crane')
-REF = Path(__file__).parent / 'data' / 'crane_nominal_reference.npz'
+REF = Path(__file__).resolve().parents[1] / 'data' / 'crane_nominal_reference.npz'
 
 
 @pytest.fixture(scope='module')

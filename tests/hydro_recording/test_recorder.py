@@ -26,7 +26,7 @@ from hydro_recording.recorder_node import (BadParameter, Rosbag2McapWriter,
                                                 subscription_qos)
 
 PY = sys.executable
-HELPERS = Path(__file__).parent / 'helpers'
+HELPERS = Path(__file__).resolve().parents[1] / 'helpers'
 PRESSURES = ['chamber_a', 'chamber_b', 'supply', 'p3', 'p4', 'p5', 'p6', 'p7']
 
 

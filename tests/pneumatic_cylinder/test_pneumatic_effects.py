@@ -20,7 +20,7 @@ from hydro_plants.pneumatic_cylinder import PneumaticCylinder, load_pneumatic_pa
 from hydro_plants.pneumatic_cylinder import kernels as k
 from hydro_plants.pneumatic_cylinder.params import INDEX, VECTOR_FIELDS
 
-REF = Path(__file__).parent / 'data' / 'pneumatic_nominal_reference.npz'
+REF = Path(__file__).resolve().parents[1] / 'data' / 'pneumatic_nominal_reference.npz'
 LIB = effects_for('pneumatic_cylinder')
 NAMES = sorted(LIB)
 

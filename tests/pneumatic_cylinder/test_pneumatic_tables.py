@@ -13,7 +13,7 @@ import yaml
 from hydro_plants.paramfile import load_yaml, packaged_params
 from hydro_scenarios.pneumatic_cylinder import experiment as pn
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / 'scenarios' / 'pneumatic_tables.py'
 ROW_KEYS = {'trajectory', 'controller', 'payload_kg', 'orientation', 'paper_mean_mm',
             'sim_mean_mm', 'sim_std_mm'}
