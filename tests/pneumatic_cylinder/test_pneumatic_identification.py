@@ -270,9 +270,9 @@ def test_null_case_names_nothing():
 # across the piston into B drain chamber A alike and are not distinguishable
 # (tests/forestry_crane/test_diagnosis.py). Here both chambers are pressurised by the valve:
 # a leak across the piston seal pulls the two pressures together, a leak past the sealing band
-# of the slotted barrel lowers both. Either hidden at its typical size (5e-11 m^3/(s Pa), about 2 L/min of
-# free air at 0.6 MPa) is named, alone (the other is not within the indistinguishable margin),
-# sized within 10 %, and the pressure gaps shrink at least fivefold.
+# of the slotted barrel lowers both. Either hidden at its typical size (5e-11 m^3/(s Pa), about
+# 2 L/min of free air at 0.6 MPa) is named, alone (the other is not within the
+# indistinguishable margin), sized within 10 %, and the pressure gaps shrink at least fivefold.
 
 @pytest.mark.parametrize('name, other', [('external_leakage', 'internal_leakage'),
                                          ('internal_leakage', 'external_leakage')])
