@@ -429,3 +429,25 @@ def test_diagnose_names_the_hidden_coulomb_friction(plugin_graph, tmp_path):
     assert aug.active_effects['coulomb_friction']['force'] == pytest.approx(
         first['parameters']['force'])
     assert math.isfinite(rep['wall_time_s'])
+
+
+def test_the_generic_scenario_runs_the_plugin_by_name(plugin, tmp_path, ros_env):
+    """scenarios/machine_tracking.py knows no machine: the plug-in runs there by its name,
+    with its own defaults (rate, family, trajectory), and the run report reads it."""
+    import json
+    import subprocess
+    import sys
+    env = dict(ros_env, PYTHONPATH=os.environ['PYTHONPATH'])
+    listed = subprocess.run([sys.executable, str(ROOT / 'scenarios' / 'machine_tracking.py'),
+                             '--list'], capture_output=True, text=True, timeout=60, env=env)
+    assert listed.returncode == 0 and 'test_cylinder:' in listed.stdout, listed.stderr
+    out = tmp_path / 'run'
+    proc = subprocess.run([sys.executable, str(ROOT / 'scenarios' / 'machine_tracking.py'),
+                           '--machine', 'test_cylinder', '--duration', '3', '--out', str(out)],
+                          capture_output=True, text=True, timeout=300, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rep = json.loads((out / 'report.json').read_text())
+    assert rep['machine'] == 'test_cylinder' and rep['scenario']['controller'] == 'p'
+    assert rep['plant']['periods'] == 600 and rep['plant']['missed_periods'] == 0
+    assert rep['metrics']['unit'] == 'm' and 0 < rep['metrics']['rmse'] < 5e-3
+    assert rep['metrics']['pressure_oscillation_of'] == 'chamber'
