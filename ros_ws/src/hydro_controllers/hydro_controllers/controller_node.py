@@ -6,16 +6,34 @@ reference for that stamp (lockstep) or the latest reference (realtime), calls
 ``controller.update`` and publishes the command with the same stamp; ``header.frame_id``
 names the controller, so the recording shows who commanded each period.
 
+Command channels: ``channels`` (default: every command channel of the machine) names the
+channels this node commands; its commands carry them in ``name`` (in the parameter's order)
+and ``position`` holds one value each, so several controller nodes can share a machine, each
+commanding its own channels (one per hoist of a double-lift crane; the plant merges their
+commands channel by channel, :mod:`hydro_plants.plant_node`). An unknown or repeated channel
+is a one-line start-up error (exit 2). The control law must give one value per channel: a
+law that can command a subset of its machine's channels has a method
+``use_channels(channels)`` (a tuple of channel names), which the node calls before the first
+update; the length of the law's output is checked on the warm-up call (a start-up error,
+exit 2) and on every update (a wrong length is a failure of the law: neutral is sent). Give
+each controller node of a machine its own ``controller_id`` (the plant counts answers per id).
+
 Swapping controllers: start another controller node on the same topics. It runs in shadow
 (computing, not publishing) for ``warmup_periods``, then claims ``<ns>/controller/active``
-(transient-local): "I command from t = T", with T = ``activate_at`` or, if that has passed,
-``takeover_lead`` seconds ahead, so that the controller in charge learns it in time. The
-controller in charge stops at T, the new one starts at T; the plant takes the first answer
-to each stamp, so it never misses a period even if a claim arrives late (then both answer
-for a while and the old one's answers still count). T is run time: seconds from the plant's
-first measurement. In lockstep that is the stamp itself; in realtime the stamps are the wall
-clock, so a controller with ``activate_at`` learns the run's origin from the plant's status
-(``time_origin_ns``, 10 Hz) before it claims.
+(transient-local): "I command channels C from t = T", with T = ``activate_at`` or, if that
+has passed, ``takeover_lead`` seconds ahead, so that the controller in charge learns it in
+time. The controller in charge stops at T, the new one starts at T; the plant takes the first
+answer to each stamp and channel, so it never misses a period even if a claim arrives late
+(then both answer for a while and the old one's answers still count). T is run time: seconds
+from the plant's first measurement. In lockstep that is the stamp itself; in realtime the
+stamps are the wall clock, so a controller with ``activate_at`` learns the run's origin from
+the plant's status (``time_origin_ns``, 10 Hz) before it claims.
+
+A claim covers its channels (the status value ``channels``, comma-separated; a claim without
+it covers every channel): it displaces a controller whose channels it all covers (the same
+channels, or more), and no other. Controllers of disjoint channels (one per hoist) both stay
+active; a claim that overlaps some of another's channels displaces nobody (both answer the
+shared channels, the plant takes the first answer of each; the node warns).
 
 Its inputs are attached only once its command publisher is matched by ``min_command_subscribers``
 subscribers (the plant, and the recorder when there is one), and only after its control law
@@ -40,9 +58,9 @@ from sensor_msgs.msg import FluidPressure, JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from hydro_msgs_py import cdr, convert, lifecycle, node_params, qos
-from hydro_msgs_py.node_params import (Param, StartupParameterError, bad_parameter, integer,
-                                       machine_parameter, number, one_line, read_parameters,
-                                       text)
+from hydro_msgs_py.node_params import (Param, Rule, StartupParameterError, bad_parameter,
+                                       integer, machine_parameter, number, one_line,
+                                       read_parameters, text)
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement, Reference
 from hydro_msgs_py import plugins
@@ -52,6 +70,30 @@ from hydro_controllers.registry import make_controller
 
 NS = 1_000_000_000
 EXIT_BAD_PARAMS = 2
+
+
+def _names(value):
+    """A list of names: a string array, an empty array, or a text of comma-separated names
+    (``'a,b'``) or a YAML list (``'[a, b]'``)."""
+    if value is None or (isinstance(value, (bytes, bytearray, list, tuple)) and not value):
+        return []
+    if isinstance(value, str):
+        text = value.strip()
+        if text.startswith('['):
+            try:
+                loaded = yaml.safe_load(text)
+            except yaml.YAMLError:
+                raise ValueError(text) from None
+            if not isinstance(loaded, list) or not all(isinstance(x, str) for x in loaded):
+                raise ValueError
+            return [x.strip() for x in loaded]
+        return [x.strip() for x in text.split(',') if x.strip()]
+    if isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value):
+        return [x.strip() for x in value]
+    raise ValueError
+
+
+NAMES = Rule('a list of command channel names (empty = every channel of the machine)', _names)
 
 
 def controller_parameters(namespace: str = '') -> dict[str, Param]:
@@ -70,6 +112,8 @@ def controller_parameters(namespace: str = '') -> dict[str, Param]:
                               "control rate, Hz (default: the machine's)"),
         'controller_id': Param('', text(note='empty = the family'),
                                'name in header.frame_id of its commands'),
+        'channels': Param([], NAMES, 'command channels it commands (empty = every channel of '
+                          "the machine), in its commands' order"),
         'activate_at': Param(-1.0, number(unit='seconds', note='negative = as soon as warm'),
                              'simulated time from which it commands'),
         'warmup_periods': Param(0, integer(0), 'periods computed in shadow before it claims'),
@@ -98,16 +142,24 @@ class ControllerNode(Node):
         self.lead, self.min_cmd_subs = v['takeover_lead'], v['min_command_subscribers']
         self.mi = mi = machine_interface(self.machine)
         self.pressures = mi.control_pressures or mi.pressures
+        self.channels = self._channels(v['channels'])
+        self.mine = frozenset(self.channels)
         known = (*plugins.family_names(self.machine), *EXPERIMENTS)
         if self.family not in known:
             raise bad_parameter('family', self.family,
                                 f'one of {", ".join(known)} (for {self.machine})')
         try:
-            self.controller = _controller_of(self.family, params_file, self.machine, 1.0 / rate)
-            self._warm_up(params_file, 1.0 / rate)
+            self.controller = self._law(params_file, 1.0 / rate)
+            out = self._warm_up(params_file, 1.0 / rate)
         except (ValueError, OSError, yaml.YAMLError) as exc:
             what = "parameter 'params_file'" if params_file else 'parameters'
             raise StartupParameterError(one_line(f'bad {what}: {exc}')) from None
+        if out is not None and len(out) != len(self.channels):
+            what = 'channels' if v['channels'] else 'family'
+            raise StartupParameterError(one_line(
+                f'bad parameter {what!r}: the control law of {self.family} gives '
+                f'{len(out)} command value(s), this node commands {len(self.channels)} channel(s) '
+                f'({", ".join(self.channels)})'))
         self.dq = qos.data_qos(self.mode)
         self.pub_cmd = self.create_publisher(JointState, mi.command, self.dq)
         self.pub_active = self.create_publisher(DiagnosticArray, mi.active_controller,
@@ -125,31 +177,60 @@ class ControllerNode(Node):
         self.latest_ref = None
         self.claim_stamp: int | None = None    # I command stamps >= claim_stamp ...
         self.until_stamp: int | None = None    # ... and < until_stamp (set by a takeover)
-        self.other_claims: list[int] = []     # stamps from which other controllers command
+        # (stamp from which, channels) other controllers command
+        self.other_claims: list[tuple[int, frozenset[str]]] = []
+        self.overlaps: set[str] = set()        # controllers warned about sharing channels
         self.computed = 0
         self.published = 0
         self.failures = 0
         self.t0_ns: int | None = None
         self.attached = False
-        self._enc_cmd = cdr.JointStateEncoder(self.controller_id, mi.commands)
+        self._enc_cmd = cdr.JointStateEncoder(self.controller_id, self.channels)
         self.malformed = 0
         self.spinner = LeanSpinner(self)
 
-    def _warm_up(self, params_file: str, period: float) -> None:
+    def _channels(self, given: list[str]) -> tuple[str, ...]:
+        """The channels this node commands: ``given`` (checked against the machine's), or
+        every channel of the machine."""
+        commands = self.mi.commands
+        if not given:
+            return tuple(commands)
+        unknown = [c for c in given if c not in commands]
+        twice = sorted({c for c in given if given.count(c) > 1})
+        if unknown or twice:
+            raise bad_parameter('channels', given, f'distinct command channels of '
+                                f'{self.machine} ({", ".join(commands)})'
+                                + (f'; unknown: {", ".join(unknown)}' if unknown else '')
+                                + (f'; named twice: {", ".join(twice)}' if twice else ''))
+        return tuple(given)
+
+    def _law(self, params_file: str, period: float):
+        """A fresh control law, told which channels it commands (``use_channels``)."""
+        law = _controller_of(self.family, params_file, self.machine, period)
+        use = getattr(law, 'use_channels', None)
+        if use is not None:
+            use(self.channels)
+        return law
+
+    def _warm_up(self, params_file: str, period: float) -> list[float] | None:
         """Call the control law twice on a throw-away instance with a made-up measurement,
         so that its first call (which loads its compiled model terms) happens before the
-        inputs are attached; the law that runs is a fresh one (the run stays reproducible)."""
-        law = _controller_of(self.family, params_file, self.machine, period)
+        inputs are attached; the law that runs is a fresh one (the run stays reproducible).
+        Returns its last output (None when a call failed)."""
+        law = self._law(params_file, period)
         n = len(self.mi.joints)
         meas = Measurement(stamp_ns=0, position=[0.0] * n, velocity=[], effort=[0.0] * n,
                            pressures={p: 5e5 for p in self.pressures})
         ref = Reference(stamp_ns=0, position=[0.0] * n, velocity=[0.0] * n,
                         acceleration=[0.0] * n, jerk=[0.0] * n)
+        out = None
         try:
             for k in range(2):
-                law.update(k * period, meas, ref)
+                out = list(law.update(k * period, meas, ref))
         except Exception as exc:  # noqa: BLE001 -- made-up data; the real run reports its own
             self.get_logger().debug(f'warm-up call of the control law failed: {exc}')
+            return None
+        return out
 
     # --- connection -------------------------------------------------------------------
     def _attach_when_matched(self) -> None:
@@ -208,14 +289,33 @@ class ControllerNode(Node):
             self.refs[ref.stamp_ns] = ref
             self._try(ref.stamp_ns)
 
+    def _claimed(self, values: dict[str, str]) -> frozenset[str]:
+        """The channels a claim covers (every channel of the machine when it names none)."""
+        text = values.get('channels', '')
+        names = [c.strip() for c in text.split(',') if c.strip()]
+        return frozenset(names or self.mi.commands)
+
     def _on_claim(self, msg: DiagnosticArray) -> None:
         if not msg.status:
             return
-        name, message, _ = convert.status_values(msg)
-        if name == self.controller_id or message != 'active':
+        name, message, values = convert.status_values(msg)
+        if message != 'active':
             return
+        theirs = self._claimed(values)
+        if name == self.controller_id and theirs == self.mine:
+            return       # my own claim
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
-        self.other_claims.append(stamp)
+        self.other_claims.append((stamp, theirs))
+        if not theirs & self.mine:
+            return       # other channels: no business of mine
+        if not theirs >= self.mine:
+            if name not in self.overlaps:
+                self.overlaps.add(name)
+                self.get_logger().warning(
+                    f'{self.controller_id}: {name} claims channel(s) '
+                    f'{", ".join(sorted(theirs & self.mine))} of mine too, not all of mine: '
+                    'both answer them (the plant takes the first answer of each)')
+            return
         if self.claim_stamp is not None and stamp >= self.claim_stamp and \
                 (self.until_stamp is None or stamp < self.until_stamp):
             self.until_stamp = stamp
@@ -233,7 +333,8 @@ class ControllerNode(Node):
         """Announce from which stamp this controller commands. A takeover is announced
         ``takeover_lead`` ahead, so the controller in charge learns it before it happens; the
         claim waits until every controller on the graph has matched the claim topic."""
-        in_charge = any(c <= stamp for c in self.other_claims)   # someone commands now
+        # someone commands (some of) my channels now
+        in_charge = any(c <= stamp and ch & self.mine for c, ch in self.other_claims)
         if in_charge and self.pub_active.get_subscription_count() < \
                 max(self.count_subscribers(self.mi.active_controller), 3):
             return   # a takeover: wait until every listener (the controller in charge, the
@@ -246,13 +347,15 @@ class ControllerNode(Node):
         self.claim_stamp = max(wanted, earliest)
         start = (self.claim_stamp - (self.origin_ns if self.origin_ns is not None
                                      else stamp - int(round(t * NS)))) / NS
-        later = [c for c in self.other_claims if c > self.claim_stamp]
+        later = [c for c, ch in self.other_claims if c > self.claim_stamp and ch >= self.mine]
         if later:      # a takeover already announced for later: stop there
             self.until_stamp = min(later)
         self.pub_active.publish(convert.status_msg(
             self.claim_stamp, self.controller_id, 'active',
-            {'family': self.family, 'since_s': f'{start:.6f}'}))
-        self.get_logger().info(f'{self.controller_id} commands from t={start:.3f} s')
+            {'family': self.family, 'since_s': f'{start:.6f}',
+             'channels': ','.join(self.channels)}))
+        self.get_logger().info(f'{self.controller_id} commands {", ".join(self.channels)} '
+                               f'from t={start:.3f} s')
 
     # --- control ----------------------------------------------------------------------
     def _try(self, stamp: int) -> None:
@@ -282,12 +385,15 @@ class ControllerNode(Node):
             values = self.controller.update(t, m, ref)
             if not all(math.isfinite(v) for v in values):
                 raise ValueError(f'non-finite command {values}')
+            if len(values) != len(self.channels):
+                raise ValueError(f'{len(values)} command values for {len(self.channels)} '
+                                 'channel(s)')
         except Exception as exc:  # a failing law must not take the loop down silently
             self.failures += 1
             if self.failures <= 5:
                 self.get_logger().error(f'{self.controller_id}: control law failed at '
                                         f't={t:.4f}: {exc}; sending neutral')
-            values = [0.0] * len(self.mi.commands)
+            values = [0.0] * len(self.channels)
         self.computed += 1
         if self.claim_stamp is None and self.computed > self.warmup:
             self._claim(stamp, t)

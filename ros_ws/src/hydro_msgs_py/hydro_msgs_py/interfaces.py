@@ -18,7 +18,9 @@ class MachineInterface:
     m/s, effort = actuator force N, as the actuator applies it); ``pressures`` are the
     ``FluidPressure`` topics (Pa, gauge for hydraulics, absolute for pneumatics);
     ``commands`` are the actuator command channels (normalised valve spool in [-1, 1] unless
-    stated).
+    stated). ``torque_frames`` are the joints whose torque is published (``WrenchStamped``,
+    ``wrench.torque.z``): on ``<ns>/joint_torque`` for one frame, on one topic per frame
+    ``<ns>/joint_torque/<frame>`` for several (:attr:`torque_topics`).
     """
 
     machine: str                      # model id, e.g. 'forestry_crane'
@@ -49,7 +51,25 @@ class MachineInterface:
 
     @property
     def joint_torque(self) -> str:
+        """The torque topic of a machine with one torque frame (``torque_frames[0]``);
+        with several, each frame has its own topic (:attr:`torque_topics`)."""
         return f'{self.namespace}/joint_torque'
+
+    def torque_topic(self, frame: str) -> str:
+        """The ``WrenchStamped`` topic of torque frame ``frame``: ``<ns>/joint_torque`` when
+        the machine has one torque frame, ``<ns>/joint_torque/<frame>`` when it has several."""
+        if frame not in self.torque_frames:
+            raise KeyError(f'{self.machine} has no torque frame {frame!r}; has '
+                           f'{self.torque_frames}')
+        if len(self.torque_frames) == 1:
+            return self.joint_torque
+        return f'{self.joint_torque}/{frame}'
+
+    @property
+    def torque_topics(self) -> tuple[str, ...]:
+        """The torque topics, one per torque frame in ``torque_frames`` order (none without
+        torque frames)."""
+        return tuple(self.torque_topic(f) for f in self.torque_frames)
 
     @property
     def command(self) -> str:
@@ -75,8 +95,7 @@ class MachineInterface:
         """Every topic of this machine plus ``/clock`` (what a recorder records)."""
         topics = [self.clock, self.joint_states, *self.pressure_topics, self.command,
                   self.reference, self.plant_status, self.active_controller]
-        if self.torque_frames:
-            topics.insert(2, self.joint_torque)
+        topics[2:2] = self.torque_topics
         return topics
 
 
@@ -123,7 +142,9 @@ def topic_type(mi: MachineInterface, topic: str) -> str:
         return TYPES['joint_states']
     if topic in mi.pressure_topics:
         return TYPES['pressure']
-    for key in ('joint_torque', 'command', 'reference', 'plant_status', 'active_controller'):
+    if topic in mi.torque_topics:
+        return TYPES['joint_torque']
+    for key in ('command', 'reference', 'plant_status', 'active_controller'):
         if topic == getattr(mi, key):
             return TYPES[key]
     raise KeyError(f'{topic} is not a topic of {mi.machine}')

@@ -5,23 +5,41 @@ supervisor and the realtime schedule (:mod:`hydro_plants.supervision`). Two mode
 
 * ``lockstep`` (default): the node owns simulation time. Each control period it publishes
   ``/clock``, the joint state, pressures and joint torque stamped with simulation time, then
-  waits (at most ``lockstep_timeout`` wall seconds) for the command answering that stamp
-  before it integrates the period. ``duration`` is simulated seconds (``duration`` x
-  ``control_rate`` periods). Period 0 waits for its answer up to ``start_timeout`` instead
-  while a command publisher is matched: the first answer of a loop that just connected may
-  take longer (first messages on new endpoints, a control law's first call). A command
-  stamped with a period the plant has passed is late (counted, ignored); one stamped with a
-  period it has not published yet (a future stamp) is stale (counted, an event, ignored).
-  Same seed, same recording.
+  waits (at most ``lockstep_timeout`` wall seconds) until every command channel has an
+  answer for that stamp before it integrates the period. ``duration`` is simulated seconds
+  (``duration`` x ``control_rate`` periods). Period 0 waits for its answers up to
+  ``start_timeout`` instead while a command publisher is matched: the first answer of a loop
+  that just connected may take longer (first messages on new endpoints, a control law's
+  first call). A command stamped with a period the plant has passed is late (counted,
+  ignored); one stamped with a period it has not published yet (a future stamp) is stale
+  (counted, an event, ignored). Same seed, same recording.
 * ``realtime``: a wall-clock loop at the control rate (:class:`~hydro_plants.supervision.
   RealtimeSchedule`); ``duration`` is wall-clock seconds: the run ends at the first tick at
   least ``duration`` s after time started. Each tick integrates the real time elapsed since
   the previous one (at most 10 periods), so simulated time follows wall time; a tick more
   than one period late is a deadline miss and the slots it passed are skipped (not made up).
-  The latest command is held. A command whose stamp is older than the watchdog window
-  (``watchdog_periods`` periods: a zero or far-stale stamp) or more than one period in the
-  future is stale: counted, recorded as an event, not integrated and not part of the
+  The latest value of each channel is held. A command whose stamp is older than the watchdog
+  window (``watchdog_periods`` periods: a zero or far-stale stamp) or more than one period in
+  the future is stale: counted, recorded as an event, not integrated and not part of the
   command-age statistics.
+
+Commands by channel (:class:`~hydro_plants.supervision.CommandChannels`): a command's
+``name`` lists the channels it commands (a subset of the machine's command channels, any
+order), ``position`` their values in that order; no names and one value per channel is every
+channel in the interface's order (what ``ros2 topic pub`` sends). Several controllers may
+share a machine, each commanding its own channels (one per hoist of a double-lift crane): the
+plant merges the messages of a stamp channel by channel, the first answer of a channel wins,
+a later answer of a channel already answered is a duplicate (``duplicate_commands``, not
+applied). A message naming an unknown channel, a channel twice, or with names and values of
+different lengths is rejected on arrival (``wrong_length``, an event with the reason) and
+answers no channel. A period in which only some channels were answered by the lockstep
+timeout (realtime: since the previous tick) is applied with the missing channels holding
+their last value and counts as missed (``partial_periods``; the supervisor's rule, see
+:mod:`hydro_plants.supervision`): the watchdog then puts every channel in neutral as usual.
+
+Torque: one ``WrenchStamped`` per torque frame (``wrench.torque.z``), on
+``<ns>/joint_torque`` when the machine has one torque frame, on ``<ns>/joint_torque/<frame>``
+each when it has several (:attr:`~hydro_msgs_py.interfaces.MachineInterface.torque_topics`).
 
 Stamps: everything the plant emits -- measurements, ``plant/status`` (also the final one) and
 the ``t`` of its supervision events -- is on one time line: simulation time in lockstep, the
@@ -65,7 +83,8 @@ from hydro_msgs_py.spin import LeanSpinner
 from hydro_plants.loads import make_load
 from hydro_plants.machines import make_adapter
 from hydro_plants.paramfile import ParameterError
-from hydro_plants.supervision import CommandSupervisor, RealtimeSchedule, worth_logging
+from hydro_plants.supervision import (ChannelMerge, CommandChannels, CommandSupervisor,
+                                      RealtimeSchedule, worth_logging)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_PARAMS, EXIT_NOT_CONNECTED = 0, 1, 2, 3
 WARN_FIRST, WARN_EVERY = 5, 1000
@@ -145,15 +164,17 @@ class PlantNode(Node):
         mi = self.mi = self.adapter.interface
         self.supervisor = CommandSupervisor(len(mi.commands), lo, hi, self.adapter.neutral,
                                             self.watchdog_periods, period=self.period_ns / 1e9,
-                                            on_event=self._on_supervision_event)
+                                            on_event=self._on_supervision_event,
+                                            channels=mi.commands)
+        self.channels = CommandChannels(mi.commands)
         dq = qos.data_qos(self.mode)
         self.pub_clock = self.create_publisher(Clock, mi.clock, qos.clock_qos(self.mode)) \
             if self.mode == 'lockstep' else None
         self.pub_js = self.create_publisher(JointState, mi.joint_states, dq)
         self.pub_p = {n: self.create_publisher(FluidPressure, mi.pressure(n), dq)
                       for n in mi.pressures}
-        self.pub_tq = self.create_publisher(WrenchStamped, mi.joint_torque, dq) \
-            if mi.torque_frames else None
+        self.pub_tq = [self.create_publisher(WrenchStamped, topic, dq)
+                       for topic in mi.torque_topics]
         self.pub_status = self.create_publisher(DiagnosticArray, mi.plant_status,
                                                 qos.status_qos())
         # hot path: commands taken as raw CDR and measurements published as CDR bytes
@@ -162,10 +183,15 @@ class PlantNode(Node):
                                                 raw=True)
         self.counts: Counter = Counter()
         self.sources: dict[str, dict] = {}
-        self.answer: list[float] | None = None      # lockstep: the command of expect_ns
-        self.latest: tuple[int, list[float]] | None = None
+        # lockstep: the command of expect_ns, channel by channel
+        self.answer = ChannelMerge(len(mi.commands))
+        # realtime: the latest (stamp, value) of each channel and whether it is new since the
+        # last tick
+        self.latest: list[tuple[int, float] | None] = [None] * len(mi.commands)
+        self.fresh = [False] * len(mi.commands)
         self.new_command = False
         self.late_commands = 0
+        self.duplicate_commands = 0
         self.malformed_commands = 0
         self.expect_ns = -1          # lockstep: the period waited for (-1: time not started)
         self.tick_ns: int | None = None   # realtime: the stamp of the last tick
@@ -182,8 +208,9 @@ class PlantNode(Node):
         self._enc_js = cdr.JointStateEncoder('', mi.joints)
         self._enc_p = [(self.pub_p[n], cdr.FluidPressureEncoder(n), n, mi.pressure(n))
                        for n in mi.pressures]
-        self._enc_tq = cdr.WrenchStampedEncoder(mi.torque_frames[0]) if mi.torque_frames \
-            else None
+        self._enc_tq = [(pub, cdr.WrenchStampedEncoder(frame), j, topic)
+                        for j, (pub, frame, topic) in enumerate(zip(
+                            self.pub_tq, mi.torque_frames, mi.torque_topics))]
         self.spinner = LeanSpinner(self)
 
     def _warm_up(self, kwargs: dict) -> None:
@@ -203,8 +230,11 @@ class PlantNode(Node):
         what = {
             'rejected_nonfinite': lambda: f"rejected a non-finite command {e.get('values')} "
                                           '(the last valid command is held)',
-            'wrong_length': lambda: f"rejected a command of {e.get('length')} values "
-                                    f'(expects {self.supervisor.n})',
+            'wrong_length': lambda: (f"rejected a command: {e['reason']}" if 'reason' in e
+                                     else f"rejected a command of {e.get('length')} values "
+                                          f'(expects {self.supervisor.n})'),
+            'partial_command': lambda: f"no answer of channel(s) {', '.join(e['missing'])} "
+                                       '(held; a missed period)',
             'clamped': lambda: f"clamped an out-of-range command {e.get('values')} to "
                                f'[{self.supervisor.low:g}, {self.supervisor.high:g}]',
             'stale_command': lambda: f"ignored a command stamped {e.get('stamp'):.6f} s "
@@ -233,6 +263,7 @@ class PlantNode(Node):
             return
         stamp = msg.stamp_ns
         values = msg.position
+        names = msg.name
         src = msg.frame_id or '?'
         info = self.sources.get(src)
         if info is None:
@@ -243,8 +274,10 @@ class PlantNode(Node):
         info['last_stamp_s'] = stamp / 1e9
         if self.mode == 'lockstep':
             if stamp == self.expect_ns:
-                if self.answer is None:     # the first answer to a stamp wins
-                    self.answer = values
+                which = self._channels_of(stamp, names, values)
+                # the first answer of each channel wins
+                if which is not None and self.answer.add(which, values):
+                    self.duplicate_commands += 1
             elif stamp < self.expect_ns:
                 self.late_commands += 1
             else:   # a period not published yet: answers no measurement
@@ -255,12 +288,27 @@ class PlantNode(Node):
             t_ns = self.tick_ns if self.tick_ns is not None else now_ns
             if not self.supervisor.admit(t_ns / 1e9, stamp / 1e9, now_ns / 1e9):
                 return
+            which = self._channels_of(t_ns, names, values)
+            if which is None:
+                return
             # validated on arrival: the loop holds only the latest command, so a rejected or
             # clamped one overwritten before the next tick is still counted (exact counts)
-            valid = self.supervisor.validate(t_ns / 1e9, values)
+            valid = self.supervisor.validate_values(t_ns / 1e9, values)
             if valid is not None:
-                self.latest = (stamp, valid)
+                for i, v in zip(which, valid):
+                    self.latest[i] = (stamp, v)
+                    self.fresh[i] = True
                 self.new_command = True
+
+    def _channels_of(self, t_ns: int, names: list[str], values: list[float]
+                     ) -> tuple[int, ...] | None:
+        """The channels a command message commands, or None (counted, an event at ``t_ns``)
+        when its names do not fit the machine's channels."""
+        which = self.channels.resolve(names, len(values))
+        if isinstance(which, str):
+            self.supervisor.reject_channels(max(t_ns, 0) / 1e9, which, names, len(values))
+            return None
+        return which
 
     # --- outputs ----------------------------------------------------------------------
     def publish_measurement(self, stamp_ns: int) -> None:
@@ -276,9 +324,9 @@ class PlantNode(Node):
         for pub, enc, name, topic in self._enc_p:
             pub.publish(enc.encode(stamp_ns, m.pressures[name]))
             counts[topic] += 1
-        if self.pub_tq is not None:
-            self.pub_tq.publish(self._enc_tq.encode(stamp_ns, torque=(0.0, 0.0, m.torque[0])))
-            counts[self.mi.joint_torque] += 1
+        for pub, enc, j, topic in self._enc_tq:
+            pub.publish(enc.encode(stamp_ns, torque=(0.0, 0.0, m.torque[j])))
+            counts[topic] += 1
 
     def stamp_now(self) -> int:
         """The stamp of "now" on the plant's time line: the current period's start in
@@ -309,7 +357,7 @@ class PlantNode(Node):
         if (self.pub_clock is not None
                 and self.pub_clock.get_subscription_count() < self.min_clock_subs):
             return False
-        pubs = [*self.pub_p.values(), self.pub_status] + ([self.pub_tq] if self.pub_tq else [])
+        pubs = [*self.pub_p.values(), self.pub_status, *self.pub_tq]
         return all(p.get_subscription_count() >= self.min_topic_subs for p in pubs)
 
     def wait_for_graph(self) -> bool:
@@ -328,13 +376,14 @@ class PlantNode(Node):
         return int(round(self.duration * self.rate)) if self.duration > 0 else None
 
     def _wait_for_answer(self, timeout: float, start_up: bool) -> None:
-        """Spin until the command of ``expect_ns`` arrived or ``timeout`` s passed; with
-        ``start_up`` (period 0) on, up to ``start_timeout`` while a command publisher is
-        matched."""
+        """Spin until every channel of the command of ``expect_ns`` arrived or ``timeout`` s
+        passed; with ``start_up`` (period 0) on, up to ``start_timeout`` while a command
+        publisher is matched."""
         t0 = time.monotonic()
         deadline = t0 + timeout
         longest = t0 + self.start_timeout
-        while self.answer is None:
+        answer = self.answer
+        while not answer.complete:
             now = time.monotonic()
             if now < deadline:
                 wait = deadline - now
@@ -357,7 +406,7 @@ class PlantNode(Node):
         while rclpy.ok() and (n is None or self.k < n):
             t_ns = self.k * self.period_ns
             self.expect_ns = t_ns
-            self.answer = None
+            self.answer.reset()
             self.publish_measurement(t_ns)
             if self.k % status_every == 0:
                 self.publish_status(t_ns)
@@ -365,7 +414,8 @@ class PlantNode(Node):
                     self.get_logger().info(f'progress t={t_ns / 1e9:.1f}')
             timeout = poll if self.supervisor.tripped else self.lockstep_timeout
             self._wait_for_answer(timeout, start_up=self.k == 0)
-            values, self.answer = self.answer, None
+            values = self.answer.command()      # None entries: channels not answered
+            self.answer.reset()
             command = self.supervisor.command_for_period(t_ns / 1e9, values)
             self.adapter.step(t_ns / 1e9, command)
             self.k += 1
@@ -393,13 +443,11 @@ class PlantNode(Node):
             now_ns = self.get_clock().now().nanoseconds
             self.tick_ns = now_ns
             t = now_ns / 1e9
+            fresh = self._fresh_command(t) if self.new_command else None
             values = None
-            if self.new_command and self.latest is not None:
-                self.new_command = False
-                stamp, latest = self.latest
-                if self.supervisor.admit(t, stamp / 1e9, t):
-                    values = latest
-                    ages.append((now_ns - stamp) / 1e9)
+            if fresh is not None:
+                values, oldest = fresh
+                ages.append((now_ns - oldest) / 1e9)
             command = self.supervisor.command_for_period(t, values)
             # integrate the time that really passed (capped), so the stamps and the physics
             # agree even when a tick is late
@@ -418,13 +466,34 @@ class PlantNode(Node):
             if tick.done:
                 return
 
+    def _fresh_command(self, t: float) -> tuple[list[float | None], int] | None:
+        """Realtime: the channels commanded since the previous tick (None where a channel got
+        nothing new, or its command is no longer admitted at ``t``) and the oldest stamp of
+        them; None when there is none."""
+        self.new_command = False
+        values: list[float | None] = [None] * len(self.fresh)
+        admitted: dict[int, bool] = {}
+        oldest: int | None = None
+        for i, entry in enumerate(self.latest):
+            if not self.fresh[i] or entry is None:
+                continue
+            self.fresh[i] = False
+            stamp, value = entry
+            ok = admitted.get(stamp)
+            if ok is None:      # one admission per message (stamp), as for a whole command
+                ok = admitted[stamp] = self.supervisor.admit(t, stamp / 1e9, t)
+            if ok:
+                values[i] = value
+                oldest = stamp if oldest is None else min(oldest, stamp)
+        return None if oldest is None else (values, oldest)
+
     def wait_for_acks(self, timeout_s: float = 5.0) -> bool:
         """Before exiting, wait (at most ``timeout_s``) until every reliable subscriber has
         acknowledged what was published: a slow recorder would otherwise lose the samples
         still in flight when this process (and its DDS writers) goes away."""
         from rclpy.duration import Duration
         deadline = time.monotonic() + timeout_s
-        pubs = [self.pub_clock, self.pub_js, *self.pub_p.values(), self.pub_tq, self.pub_status]
+        pubs = [self.pub_clock, self.pub_js, *self.pub_p.values(), *self.pub_tq, self.pub_status]
         ok = True
         for pub in pubs:
             if pub is None:
@@ -455,6 +524,7 @@ class PlantNode(Node):
             'published': dict(self.counts),
             'supervisor': self.supervisor.summary(),
             'late_commands': self.late_commands,
+            'duplicate_commands': self.duplicate_commands,
             'malformed_commands': self.malformed_commands,
             'first_answer_s': self.first_answer_s,
             'controllers': self.sources,

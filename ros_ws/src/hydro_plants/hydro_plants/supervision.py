@@ -8,11 +8,30 @@ future stamps) is not integrated either (:meth:`CommandSupervisor.admit`). A wat
 consecutive periods without a valid command and, after ``watchdog_periods``, puts the
 actuators in neutral until valid commands return.
 
+Command channels: a command message names the channels it commands (``JointState.name``,
+a subset of the machine's channels in any order, ``position`` in that order); no names and
+one value per channel means every channel in the interface's order
+(:class:`CommandChannels`). A message naming an unknown channel or a channel twice, or with
+names and values of different lengths, is rejected whole (counted as ``wrong_length``, an
+event saying what was wrong). Several messages (one controller per channel, e.g. one per
+hoist) make one period's command: :class:`ChannelMerge` takes the first answer of each
+channel; a later one for a channel already answered is a duplicate (not applied).
+
+A period whose command is **partial** (some channels answered, others not -- one of two
+controllers did not answer in time) is applied and missed at once: the answered channels are
+applied (after the usual checks: a non-finite value rejects the whole command, out-of-range
+values are clamped), each missing channel holds its last applied value, and the period counts
+as a missed period (``missed_periods``, ``partial_periods`` and a ``partial_command`` event
+naming the missing channels), so the watchdog counts it like a period without a command. Once
+the watchdog has tripped, every channel is neutral (the answered ones too) until a complete
+valid command returns. See :meth:`CommandSupervisor.command_for_period`.
+
 Events: every event has ``t``, the stamp (s) of the period it happened in -- simulation time
 in lockstep, wall-clock time since the epoch in realtime, the same time line as the plant's
-measurement stamps -- and ``event``, its kind: ``wrong_length``, ``rejected_nonfinite``,
-``clamped``, ``stale_command``, ``watchdog_tripped``, ``watchdog_recovered``. Each kind is
-counted exactly; of each kind the first :attr:`EventLog.FIRST` and the last
+measurement stamps -- and ``event``, its kind: ``wrong_length`` (also a message whose channel
+names do not fit: ``reason`` says what), ``rejected_nonfinite``, ``clamped``,
+``stale_command``, ``partial_command``, ``watchdog_tripped``, ``watchdog_recovered``. Each
+kind is counted exactly; of each kind the first :attr:`EventLog.FIRST` and the last
 :attr:`EventLog.LAST` are kept (:class:`EventLog`), so a flood of one kind (a flapping
 watchdog, a saturating controller) never pushes a rare kind out of the record.
 """
@@ -21,7 +40,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 
 class EventLog:
@@ -80,6 +99,7 @@ class SupervisorReport:
     wrong_length: int = 0
     stale: int = 0            # commands not integrated because of their stamp
     missed_periods: int = 0
+    partial_periods: int = 0  # missed periods in which some channels were answered
     watchdog_trips: int = 0
     log: EventLog = field(default_factory=EventLog)
 
@@ -95,6 +115,81 @@ def worth_logging(count: int, first: int = 5, every: int = 1000) -> bool:
     return count <= first or (every > 0 and count % every == 0)
 
 
+class CommandChannels:
+    """The command channels of a machine and how a command message names them.
+
+    :meth:`resolve` gives the channel indices (interface order) a message commands, or the
+    reason it is rejected: no names and one value per channel is every channel in order (what
+    ``ros2 topic pub`` sends); otherwise every value needs a name, every name must be a
+    channel, and no channel may be named twice.
+    """
+
+    def __init__(self, channels: Sequence[str]) -> None:
+        self.names = list(channels)
+        self.n = len(self.names)
+        self.index = {name: i for i, name in enumerate(self.names)}
+        self.every = tuple(range(self.n))
+
+    def resolve(self, names: Sequence[str], n_values: int) -> tuple[int, ...] | str:
+        """The indices of the channels a message with ``names`` and ``n_values`` values
+        commands, or a text saying why it is rejected."""
+        if not names:
+            if n_values != self.n:
+                return (f'{n_values} values without channel names (expects {self.n}: '
+                        f'{", ".join(self.names)})')
+            return self.every
+        if names == self.names and n_values == self.n:     # the usual case: all, in order
+            return self.every
+        if len(names) != n_values:
+            return f'{len(names)} channel names for {n_values} values'
+        unknown = [name for name in names if name not in self.index]
+        if unknown:
+            return (f'unknown channel {", ".join(map(repr, unknown))} (channels: '
+                    f'{", ".join(self.names)})')
+        twice = sorted({name for name in names if list(names).count(name) > 1})
+        if twice:
+            return f'channel {", ".join(map(repr, twice))} named twice'
+        return tuple(self.index[name] for name in names)
+
+
+class ChannelMerge:
+    """One period's command assembled from the messages answering it, channel by channel:
+    the first value of each channel wins."""
+
+    def __init__(self, n_channels: int) -> None:
+        self.n = n_channels
+        self.reset()
+
+    def reset(self) -> None:
+        """Nothing answered yet (a new period)."""
+        self.values: list[float | None] = [None] * self.n
+        self.missing = self.n
+
+    @property
+    def complete(self) -> bool:
+        return self.missing == 0
+
+    def add(self, indices: Sequence[int], values: Sequence[float]) -> int:
+        """Take ``values`` for the channels ``indices``; the number of those channels that
+        were answered already (duplicates, not applied)."""
+        dup = 0
+        mine = self.values
+        for i, v in zip(indices, values):
+            if mine[i] is None:
+                mine[i] = v
+                self.missing -= 1
+            else:
+                dup += 1
+        return dup
+
+    def command(self) -> list[float | None] | None:
+        """What arrived: None when no channel was answered, else one entry per channel
+        (None where a channel was not answered)."""
+        if self.missing == self.n:
+            return None
+        return list(self.values)
+
+
 class CommandSupervisor:
     """Validates commands and runs the watchdog.
 
@@ -107,12 +202,17 @@ class CommandSupervisor:
     period: s, the control period (needed by :meth:`admit` only).
     on_event: called as ``on_event(event, count)`` after each recorded event, with the
         running count of its kind (the plant node logs rate-limited warnings with it).
+    channels: the channels' names (for the ``partial_command`` events); default
+        ``'0'``, ``'1'``, ...
     """
 
     def __init__(self, n_channels: int, low: float, high: float, neutral: float = 0.0,
                  watchdog_periods: int = 10, period: float | None = None,
-                 on_event: Callable[[dict, int], None] | None = None):
+                 on_event: Callable[[dict, int], None] | None = None,
+                 channels: Sequence[str] | None = None):
         self.n = n_channels
+        self.channels = list(channels) if channels is not None else \
+            [str(i) for i in range(n_channels)]
         self.low, self.high = low, high
         self.neutral = [neutral] * n_channels
         self.watchdog_periods = max(1, int(watchdog_periods))
@@ -173,12 +273,28 @@ class CommandSupervisor:
         self._event(t, 'stale_command', **info)
 
     # --- values -------------------------------------------------------------------------
+    def reject_channels(self, t: float, reason: str, names: Sequence[str],
+                        length: int) -> None:
+        """Count and record a command message whose channels do not fit the machine's (an
+        unknown channel, a channel named twice, names and values of different lengths, or
+        no names and not one value per channel): a ``wrong_length`` event with the ``reason``."""
+        self.report.wrong_length += 1
+        info: dict = {'length': length, 'reason': reason}
+        if names:
+            info['names'] = list(names)
+        self._event(t, 'wrong_length', **info)
+
     def validate(self, t: float, values) -> list[float] | None:
         """A usable command from ``values`` (clamped), or None if it must be rejected."""
         if len(values) != self.n:
             self.report.wrong_length += 1
             self._event(t, 'wrong_length', length=len(values))
             return None
+        return self.validate_values(t, values)
+
+    def validate_values(self, t: float, values) -> list[float] | None:
+        """``values`` clamped, or None when one is not finite (any number of values: some
+        channels of a command)."""
         if not all(math.isfinite(v) for v in values):
             self.report.rejected_nonfinite += 1
             self._event(t, 'rejected_nonfinite', values=[repr(v) for v in values])
@@ -191,9 +307,25 @@ class CommandSupervisor:
 
     def command_for_period(self, t: float, values) -> list[float]:
         """The command to integrate over the period stamped ``t`` given what arrived
-        (``values`` or None when nothing valid arrived)."""
+        (``values`` or None when nothing valid arrived).
+
+        ``values`` may be partial: None for the channels nobody answered. Then the missing
+        channels take their last applied value, the command is checked as a whole (a
+        non-finite value rejects it all, out-of-range values are clamped) and applied, and
+        the period still counts as missed (``partial_periods`` too, a ``partial_command``
+        event): the watchdog trips after ``watchdog_periods`` periods without a complete
+        valid command, and while it is tripped every channel is neutral."""
+        missing: list[int] = []
+        if values is not None:
+            missing = [i for i, v in enumerate(values) if v is None]
+            if missing:
+                if len(missing) == len(values):
+                    values, missing = None, []
+                else:
+                    last = self.last_valid
+                    values = [last[i] if v is None else v for i, v in enumerate(values)]
         valid = None if values is None else self.validate(t, values)
-        if valid is not None:
+        if valid is not None and not missing:
             if self.tripped:
                 self.tripped = False
                 self._event(t, 'watchdog_recovered')
@@ -202,18 +334,26 @@ class CommandSupervisor:
             return valid
         self.missing += 1
         self.report.missed_periods += 1
+        if missing:
+            self.report.partial_periods += 1
+            self._event(t, 'partial_command', missing=[self.channels[i] for i in missing])
         if not self.tripped and self.missing >= self.watchdog_periods:
             self.tripped = True
             self.report.watchdog_trips += 1
             self._event(t, 'watchdog_tripped', missed_periods=self.missing)
-        return list(self.neutral) if self.tripped else list(self.last_valid)
+        if self.tripped:
+            return list(self.neutral)
+        if valid is not None:          # partial: the answered channels, the others held
+            self.last_valid = valid
+        return list(self.last_valid)
 
     def summary(self) -> dict:
         """The counters and the event record (see :class:`EventLog` for the shape)."""
         r = self.report
         return {'rejected_nonfinite': r.rejected_nonfinite, 'clamped': r.clamped,
                 'wrong_length': r.wrong_length, 'stale': r.stale,
-                'missed_periods': r.missed_periods, 'watchdog_trips': r.watchdog_trips,
+                'missed_periods': r.missed_periods, 'partial_periods': r.partial_periods,
+                'watchdog_trips': r.watchdog_trips,
                 'watchdog_periods': self.watchdog_periods, **r.log.summary()}
 
 
