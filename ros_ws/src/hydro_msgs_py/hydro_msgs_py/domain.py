@@ -14,7 +14,8 @@ class Measurement:
     """One period's measurements of a machine.
 
     position/velocity/effort per joint (velocity may be empty when the machine has no velocity
-    sensor); pressures by name in Pa; torque per joint in N m (may be empty).
+    sensor); pressures by name in Pa; torque per torque frame of the interface in N m (may be
+    empty).
     """
 
     stamp_ns: int
