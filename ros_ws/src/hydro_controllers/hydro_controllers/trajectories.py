@@ -360,7 +360,8 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
     """
     if not isinstance(spec, dict):
         raise ValueError(f'trajectory spec must be a mapping, got {type(spec).__name__}')
-    kind = spec.get('type')
+    # whatever the spec holds (not necessarily a string): an unknown type is reported below
+    kind: Any = spec.get('type')
     kind = _ALIASES.get(kind, kind)
     if kind == 'joints':
         joints = spec.get('joints')
@@ -429,7 +430,7 @@ def _segments(value: Any) -> list[tuple[float, float, float]]:
             raise ValueError(f"trajectory 'cycloidal': segment {i} must be [displacement, "
                              f'duration, dwell_after], got {seg!r}')
         try:
-            out.append(tuple(float(v) for v in seg))
+            out.append((float(seg[0]), float(seg[1]), float(seg[2])))
         except (TypeError, ValueError):
             raise ValueError(f"trajectory 'cycloidal': segment {i} has a non-number: "
                              f'{seg!r}') from None

@@ -332,7 +332,9 @@ class Diagnoser:
 
     # --- the loop ----------------------------------------------------------------------
     def run(self, candidates: list[Candidate], max_effects: int = 3) -> dict:
-        found, recal, rounds = [], [], []
+        found: list[Candidate] = []
+        recal: list[Candidate] = []
+        rounds: list[dict] = []
         gap_before = self.gaps()
         remaining = list(candidates)
         while remaining and len(found) < max_effects:

@@ -22,6 +22,7 @@ output).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import yaml
 
@@ -33,6 +34,11 @@ class EffectsCandidatesMixin:
 
     name = ''
     recalibration: dict[str, tuple[str, float, float]] = {}
+
+    if TYPE_CHECKING:
+        # provided by the model using the mixin (declared for the type check only, so that
+        # a model without it still has no such attribute)
+        def param_value(self, params: Any, name: str) -> float: ...
 
     def write_params(self, params, path: Path, header: str = '') -> None:
         text = yaml.safe_dump(params.to_dict(), sort_keys=False)
@@ -46,7 +52,8 @@ class EffectsCandidatesMixin:
         for eff in effects_for(self.name).values():
             ps = eff.parameters
             out.append(Candidate(eff.name, 'effect', eff.location, [p.field for p in ps],
-                                 [tuple(p.bounds) for p in ps], [p.neutral for p in ps],
+                                 [cast('tuple[float, float]', tuple(p.bounds)) for p in ps],
+                                 [p.neutral for p in ps],
                                  [p.unit for p in ps], [p.name for p in ps]))
         for name, (unit, lo, hi) in self.recalibration.items():
             v = self.param_value(params, name)

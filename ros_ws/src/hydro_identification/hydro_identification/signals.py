@@ -821,11 +821,11 @@ class SignalSet:
         if g1 < g0:
             raise SignalDataError(f'empty time range: start {start} s, end {end} s (the common '
                                   f'span is 0 .. {(t1 - t0) / 1e9:.6g} s)')
-        n = int(math.floor((g1 - g0) / period_ns + 1e-9)) + 1
-        if n < 2:
+        n_samples = int(math.floor((g1 - g0) / period_ns + 1e-9)) + 1
+        if n_samples < 2:
             raise SignalDataError(f'the time range {(g1 - g0) / 1e9:.6g} s holds fewer than 2 '
                                   f'samples of period {period_ns / 1e9:.6g} s')
-        k = np.arange(n)
+        k = np.arange(n_samples)
         grid_ns = g0 + np.round(k * period_ns).astype(np.int64)
         methods: dict[str, ResampleMethod] = {}
         for nm in names:

@@ -44,9 +44,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from typing import Self
 
 
 @dataclass(frozen=True)
@@ -197,8 +200,12 @@ class EffectsMixin:
     ``EFFECTS_MACHINE``. The class using it is a dataclass with an ``effects`` field."""
 
     EFFECTS_MACHINE: str = ''
+    # Declarations only (no values, so no attributes here and no dataclass fields): what the
+    # dataclass using the mixin provides, its fields (for dataclasses.replace) and ``effects``.
+    __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]
+    effects: dict[str, dict[str, float]]
 
-    def replace(self, **changes: Any):
+    def replace(self, **changes: Any) -> Self:
         """A copy with attributes changed; effect parameters may be given by their vector
         field, ``replace(**{'valve_deadzone.width': 0.05})``."""
         from hydro_plants.paramfile import ParameterError
@@ -220,7 +227,7 @@ class EffectsMixin:
             out = dataclasses.replace(out, effects=merged)
         return out
 
-    def with_effects(self, effects: dict[str, dict[str, float]]):
+    def with_effects(self, effects: dict[str, dict[str, float]]) -> Self:
         """A copy with these effects switched on (``{name: {parameter: value}}``, the
         parameter-file form; validated like the file), in addition to the present ones."""
         from hydro_plants.paramfile import ParameterError

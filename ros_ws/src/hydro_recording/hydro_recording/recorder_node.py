@@ -52,10 +52,13 @@ import sys
 import time
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import yaml
 from mcap.writer import CompressionType, Writer as McapFileWriter
+
+if TYPE_CHECKING:       # rclpy is imported where the node is made (the top part is ROS-free)
+    from rclpy.subscription import Subscription
 
 ROS_DISTRO = 'jazzy'
 ROSBAG2_VERSION = 9
@@ -551,8 +554,9 @@ class SimTimeline:
         return len(self._held)
 
 
-_PARAMETERS = (('output', ''), ('topics', []), ('machine', ''), ('all', False),
-               ('flush_period', 0.5), ('poll_period', 0.2), ('compression', 'none'))
+_PARAMETERS: tuple[tuple[str, Any], ...] = (
+    ('output', ''), ('topics', []), ('machine', ''), ('all', False),
+    ('flush_period', 0.5), ('poll_period', 0.2), ('compression', 'none'))
 _CLOCK_TOPIC = '/clock'
 
 
@@ -733,7 +737,10 @@ class RecorderNode:
             is_clock = self.use_sim_time and topic == _CLOCK_TOPIC and \
                 msgtype == 'rosgraph_msgs/msg/Clock'
             callback = self._clock_callback(cid) if is_clock else self._callback(cid)
-            sub = self.node.create_subscription(cls, topic, callback, qos, raw=True)
+            # rclpy calls a callback of two arguments with (message, message info); its
+            # annotation names only the one-argument form
+            sub = self.node.create_subscription(cls, topic, callback, qos,  # type: ignore[arg-type]
+                                                raw=True)
             self._raw_callbacks[id(sub)] = callback
             self.subscriptions[topic] = sub
             if is_clock:
@@ -818,10 +825,11 @@ class RecorderNode:
 
         def rebuild() -> None:
             feed = self._feed[0] if self._feed is not None else None
-            entries = []
+            entries: list[tuple[Subscription, Callable[[bytes, dict], None] | None, bool]] = []
             for sub in self.node.subscriptions:
                 mine = self._raw_callbacks.get(id(sub))
                 if sub is feed:
+                    assert self._feed is not None    # sub is feed, the subscription of self._feed
                     entries.insert(0, (sub, self._feed[1], True))
                 elif mine is not None:
                     entries.append((sub, mine, True))
@@ -829,8 +837,10 @@ class RecorderNode:
                     continue     # the time source's: time comes from the recorded /clock
                 else:            # anything else the node has: its own callback
                     entries.append((sub, None, sub.raw))
-            with context.handle:
-                state['ws'] = wait_set_type(len(entries), 0, 0, 0, 0, 0, context.handle)
+            handle = context.handle
+            assert handle is not None    # set by rclpy.init before the node was made, never unset
+            with handle:
+                state['ws'] = wait_set_type(len(entries), 0, 0, 0, 0, 0, handle)
             state['entries'] = entries
             state['table'] = {e[0].handle.pointer: e for e in entries}
             state['feed'] = feed
@@ -884,8 +894,10 @@ class RecorderNode:
         def serve() -> int:
             services = list(self.node.services)
             if services != state['services']:
-                with context.handle:
-                    state['ws'] = wait_set_type(0, 0, 0, 0, len(services), 0, context.handle)
+                handle = context.handle
+                assert handle is not None    # set by rclpy.init before the node was made
+                with handle:
+                    state['ws'] = wait_set_type(0, 0, 0, 0, len(services), 0, handle)
                 state['services'] = services
                 state['table'] = {s.handle.pointer: s for s in services}
             if not services:
@@ -913,7 +925,9 @@ class RecorderNode:
         monotonic = time.monotonic
         try:
             waiter = self._make_waiter()
-            self._spin = waiter or (lambda t: self.executor.spin_once(timeout_sec=t))
+            # the lean waiter returns the messages taken, the executor's spin_once None
+            self._spin: Callable[[float], int | None] = \
+                waiter or (lambda t: self.executor.spin_once(timeout_sec=t))
             spin_once = self._spin
             serve = self._make_server() or (lambda: 0)
             timeline = self.timeline

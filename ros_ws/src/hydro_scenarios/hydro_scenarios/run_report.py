@@ -153,8 +153,8 @@ def load_run(bag_dir: Path, machine: str) -> RunData:
     counts = {name: info.count for name, info in rec.topics.items()}
     t0 = stamps[0] if n else 0
     t = (stamps - t0) / NS
-    for c in claims:   # on the run's time line (s from the first measurement)
-        c['t'] = c['t'] - t0 / NS
+    for claim in claims:   # on the run's time line (s from the first measurement)
+        claim['t'] = claim['t'] - t0 / NS
     positions = {j: np.array([js[s].get(j, np.nan) for s in stamps]) for j in mi.joints}
     units = dict(zip(mi.joints, mi.joint_units))
     first, channel = mi.joints[0], mi.commands[0]
@@ -284,9 +284,9 @@ def _plots(d: RunData, out: Path, title: str, band: float | None = None) -> list
         ax.plot(d.t, u, lw=0.6, label=c)
     if len(d.commands) > 1:
         ax.legend(fontsize=8, loc='upper right')
-    for c in d.claims:
-        ax.axvline(c['t'], color='r', lw=0.8, ls=':')
-        ax.text(c['t'], 0.95, f" {c['controller']}", color='r', fontsize=8,
+    for claim in d.claims:
+        ax.axvline(claim['t'], color='r', lw=0.8, ls=':')
+        ax.text(claim['t'], 0.95, f" {claim['controller']}", color='r', fontsize=8,
                 transform=ax.get_xaxis_transform())
     ax.set(xlabel='time [s]', ylabel='command', title=f'{title}: command')
     ax.grid(alpha=.3)
@@ -339,7 +339,7 @@ def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str,
     d = load_run(run_dir / 'bag', machine)
     plant = json.loads((run_dir / 'plant_summary.json').read_text())
     sup = plant['supervisor']
-    report = {
+    report: dict[str, Any] = {
         'scenario': scenario,
         'machine': machine,
         'metrics': compute_metrics(d, d.unit),
