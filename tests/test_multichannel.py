@@ -314,6 +314,13 @@ def test_two_controllers_one_per_channel_in_lockstep(twin, tmp_path):
     assert np.array_equal(pos[:, 1], local['position_right'])
     for c in CHANNELS:
         assert np.array_equal([by_channel[c][t][1] for t in stamps], local[f'command_{c}'])
+    # and of the in-process loop with one law per channel, as the two controller nodes ran
+    two = run_lockstep(twin.adapter_class()(params_file=None, preset=None,
+                                            control_period=PERIOD, seed=1),
+                       [(make_controller('p', machine=MACHINE, control_period=PERIOD), [c])
+                        for c in CHANNELS], make_trajectory(twin.trajectory), 3.0, RATE)
+    for key in ('position_left', 'position_right', *(f'command_{c}' for c in CHANNELS)):
+        assert np.array_equal(two[key], local[key]), key
 
 
 def test_one_of_two_controllers_missing_every_period_waits_and_is_missed(twin, tmp_path):

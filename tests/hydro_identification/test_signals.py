@@ -122,7 +122,8 @@ def test_default_map_is_made_from_the_machine_interface():
     assert m.signals['position_tilt'].unit == 'm'
     assert m.signals['force_lift'].field == 'effort[0]'
     assert m.signals['p2_pressure'].topic == '/arm/pressure/p2'
-    assert m.signals['command_v2'] == SignalSpec('command_v2', '/arm/command', 'position[1]',
+    # several channels: by the channel's name in the command's name list
+    assert m.signals['command_v2'] == SignalSpec('command_v2', '/arm/command', 'position[v2]',
                                                  resample='zoh', unit='1')
     assert 'torque' not in m.signals
     with pytest.raises(MapError, match='unknown machine'):
@@ -322,7 +323,7 @@ def test_field_paths_parse():
     assert parse_field_path('position[0]') == ('position', 0)
     assert parse_field_path('points[0].positions[-1]') == ('points', 0, 'positions', -1)
     assert parse_field_path('wrench.torque.z') == ('wrench', 'torque', 'z')
-    for bad in ('', 'a..b', '0x', 'a[b]', 'a[0'):
+    for bad in ('', 'a..b', '0x', 'a[b c]', 'a[1b]', 'a[0'):
         with pytest.raises(ValueError):
             parse_field_path(bad)
 
@@ -468,3 +469,36 @@ def test_segment_and_split(tmp_path):
         u.segment(0.5, 0.6)
     r = load_signals(bag).resample(start=0.01, end=0.02)
     assert len(r) == 11 and r.start_ns == 10 * MS
+
+
+def test_a_field_indexed_by_name_follows_the_message_names():
+    """``position[right_valve]``: the element at that name's place in the message's ``name``
+    list, so commands of several controllers (each naming its own channels) are read right;
+    a message without that name is a missing sample, not an error."""
+    from dataclasses import dataclass, field
+
+    from hydro_identification.signals import NameIndex, _extract, _FieldMissing
+
+    @dataclass
+    class Js:
+        name: list = field(default_factory=list)
+        position: list = field(default_factory=list)
+    steps = parse_field_path('position[right_valve]')
+    assert steps == ('position', 'right_valve') and isinstance(steps[1], NameIndex)
+    assert _extract(Js(['left_valve', 'right_valve'], [0.1, -0.4]), steps) == -0.4
+    assert _extract(Js(['right_valve'], [0.7]), steps) == 0.7
+    with pytest.raises(_FieldMissing) as exc:
+        _extract(Js(['left_valve'], [0.2]), steps)
+    assert not exc.value.structural and 'right_valve' in str(exc.value)
+
+
+def test_default_map_of_several_channels_and_torque_frames_is_by_name():
+    mi = MachineInterface(machine='twin', namespace='/twin', joints=('left', 'right'),
+                          joint_units=('m', 'm'), pressures=('a', 'b'),
+                          commands=('left_valve', 'right_valve'), command_units=('1', '1'),
+                          torque_frames=('left', 'right'))
+    tm = default_map(mi)
+    assert tm.signals['command_right_valve'].field == 'position[right_valve]'
+    assert tm.signals['command_left_valve'].topic == '/twin/command'
+    assert tm.signals['torque_right'].topic == '/twin/joint_torque/right'
+    assert tm.signals['position_left'].field == 'position[0]'

@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import Callable
 
 import rclpy
 import yaml
@@ -174,7 +175,7 @@ class ControllerNode(Node):
                                      qos.status_qos())
         self.meas: dict[int, dict] = {}
         self.refs: dict[int, object] = {}
-        self.latest_ref = None
+        self.latest_ref: Reference | None = None
         self.claim_stamp: int | None = None    # I command stamps >= claim_stamp ...
         self.until_stamp: int | None = None    # ... and < until_stamp (set by a takeover)
         # (stamp from which, channels) other controllers command
@@ -243,8 +244,7 @@ class ControllerNode(Node):
                                  raw=True)
         for name in self.pressures:
             self.create_subscription(FluidPressure, mi.pressure(name),
-                                     lambda buf, n=name: self._on_pressure(n, buf), self.dq,
-                                     raw=True)
+                                     self._pressure_callback(name), self.dq, raw=True)
         self.create_subscription(JointTrajectory, mi.reference, self._on_reference, self.dq,
                                  raw=True)
         self.get_logger().info(f'{self.controller_id} ({self.family}) attached to '
@@ -270,6 +270,10 @@ class ControllerNode(Node):
         e = self._entry(msg.stamp_ns)
         e['js'] = msg
         self._try(msg.stamp_ns)
+
+    def _pressure_callback(self, name: str) -> Callable[[bytes], None]:
+        """The raw-message callback of pressure ``name``."""
+        return lambda buf: self._on_pressure(name, buf)
 
     def _on_pressure(self, name: str, buf: bytes) -> None:
         try:
@@ -342,8 +346,10 @@ class ControllerNode(Node):
         if self.activate_at >= 0 and self.origin_ns is None:
             return   # realtime: activate_at is run time; wait for the plant's origin
         earliest = stamp + (int(round(self.lead * NS)) if in_charge else 0)
-        wanted = self.origin_ns + int(round(self.activate_at * NS)) \
-            if self.activate_at >= 0 else stamp
+        if self.activate_at >= 0 and self.origin_ns is not None:
+            wanted = self.origin_ns + int(round(self.activate_at * NS))
+        else:
+            wanted = stamp
         self.claim_stamp = max(wanted, earliest)
         start = (self.claim_stamp - (self.origin_ns if self.origin_ns is not None
                                      else stamp - int(round(t * NS)))) / NS

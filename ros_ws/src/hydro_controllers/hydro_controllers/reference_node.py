@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import json
 import sys
-from typing import cast
 
 import rclpy
 import yaml
@@ -157,8 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             node.spinner.spin_once(0.02 if not node.attached else 0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    # startup_errors() returns exception classes (its annotation says only tuple[type, ...])
-    except cast('tuple[type[Exception], ...]', node_params.startup_errors()) as exc:
+    except node_params.startup_errors() as exc:
         print(f'reference_node: {node_params.startup_error_text(exc)}', file=sys.stderr)
         code = EXIT_BAD_PARAMS
     finally:

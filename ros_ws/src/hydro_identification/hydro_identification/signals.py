@@ -15,7 +15,8 @@ What it holds
         command: {topic: /crane/command, field: "position[0]"}
       time_base: header
 
-  Field paths are attribute names and indexes: ``fluid_pressure``, ``position[0]``,
+  Field paths are attribute names and indexes (by number, or by name in the message's
+  ``name`` list: ``position[boom_valve]``): ``fluid_pressure``, ``position[0]``,
   ``data[1]``, ``wrench.torque.z``, ``points[0].positions[0]`` (negative indexes count from
   the end). Further per-signal keys: ``offset``, ``time_base`` (overrides the map's),
   ``resample`` (``zoh`` or ``linear``; default ``zoh`` for names starting with ``command``,
@@ -72,8 +73,15 @@ GAP_FACTOR = 1.5
 #: fewest usable samples a signal may have
 MIN_SAMPLES = 10
 
-_SEGMENT = re.compile(r'^([A-Za-z_][A-Za-z0-9_]*)((?:\[\s*-?\d+\s*\])*)$')
-_INDEX = re.compile(r'\[\s*(-?\d+)\s*\]')
+_NAME = r'[A-Za-z_][A-Za-z0-9_]*'
+_SEGMENT = re.compile(rf'^({_NAME})((?:\[\s*(?:-?\d+|{_NAME})\s*\])*)$')
+_INDEX = re.compile(r'\[\s*(-?\d+|[A-Za-z_][A-Za-z0-9_]*)\s*\]')
+
+
+class NameIndex(str):
+    """An index by name, ``position[boom_valve]``: the element at the position of that name in
+    the message's ``name`` list (``joint_names`` for a trajectory), the ROS convention of
+    JointState (names aligned with position, velocity, effort)."""
 _ENTRY_KEYS = ('topic', 'field', 'scale', 'offset', 'time_base', 'resample', 'optional', 'unit')
 _MAP_KEYS = ('signals', 'time_base', 'machine', 'description')
 
@@ -94,14 +102,15 @@ def parse_field_path(path: str) -> tuple[str | int, ...]:
             raise ValueError(f'invalid field path {path!r} (use names and [index], e.g. '
                              'position[0], fluid_pressure or wrench.torque.z)')
         steps.append(m.group(1))
-        steps.extend(int(i) for i in _INDEX.findall(m.group(2)))
+        steps.extend(int(i) if i.lstrip('-').isdigit() else NameIndex(i)
+                     for i in _INDEX.findall(m.group(2)))
     return tuple(steps)
 
 
 def _format_path(steps: Sequence[str | int]) -> str:
     out = ''
     for s in steps:
-        out += f'[{s}]' if isinstance(s, int) else (f'.{s}' if out else s)
+        out += f'[{s}]' if isinstance(s, (int, NameIndex)) else (f'.{s}' if out else s)
     return out
 
 
@@ -169,7 +178,20 @@ class _FieldMissing(Exception):
 
 def _extract(msg: Any, steps: Sequence[str | int]) -> float:
     value = msg
+    parent = msg
     for i, step in enumerate(steps):
+        if isinstance(step, NameIndex):
+            names = getattr(parent, 'name', None)
+            if names is None:
+                names = getattr(parent, 'joint_names', None)
+            if names is None:
+                raise _FieldMissing(f'[{step}] indexes by name, but {_msgtype(parent)} has no '
+                                    "'name' list")
+            names = list(names)
+            if step not in names:
+                raise _FieldMissing(f'{step!r} is not in the names of this message '
+                                    f'({", ".join(names) or "none"})', structural=False)
+            step = names.index(step)
         if isinstance(step, int):
             try:
                 value = value[step]
@@ -187,6 +209,7 @@ def _extract(msg: Any, steps: Sequence[str | int]) -> float:
                     if names else f'none: it is a {_describe(value)}'
                 raise _FieldMissing(f'{step!r} is not a field of {where} ({_msgtype(value)}); '
                                     f'its fields are: {have}')
+            parent = value
             value = getattr(value, step)
     if isinstance(value, (bool, int, float, np.integer, np.floating)):
         return float(value)
@@ -405,9 +428,11 @@ def default_map(machine: Any) -> TopicMap:
     Built from the interface: per joint ``position`` (``joint_states`` ``position[i]``) and
     ``force`` (``effort[i]``, the actuator force; optional); per pressure ``<name>_pressure``
     (``FluidPressure.fluid_pressure``, Pa; optional unless a control pressure); per command
-    channel ``command`` (``/<ns>/command`` ``position[i]``, zero-order hold); ``torque``
-    (``joint_torque`` ``wrench.torque.z``, optional) when the machine publishes it. With
-    several joints or commands the names get a ``_<joint>`` / ``_<channel>`` suffix. For the
+    channel ``command`` (``/<ns>/command`` ``position[i]``, zero-order hold; with several
+    channels ``position[<channel>]``, by the names the message carries, since several
+    controllers may each command some of them); ``torque`` (``wrench.torque.z`` of each torque
+    topic, optional) when the machine publishes it. With several joints, commands or torque
+    frames the names get a ``_<joint>`` / ``_<channel>`` / ``_<frame>`` suffix. For the
     crane: ``position, force, chamber_a_pressure, chamber_b_pressure, supply_pressure,
     command, torque``.
     """
@@ -437,10 +462,14 @@ def default_map(machine: Any) -> TopicMap:
     for i, channel in enumerate(mi.commands):
         nm = f'command_{channel}' if multi_c else 'command'
         unit = mi.command_units[i] if i < len(mi.command_units) else ''
-        specs[nm] = SignalSpec(nm, mi.command, f'position[{i}]', resample='zoh', unit=unit)
-    if mi.torque_frames:
-        specs['torque'] = SignalSpec('torque', mi.joint_torque, 'wrench.torque.z',
-                                     resample='linear', optional=True, unit='N m')
+        # several channels: by name (several controllers may each command some of them)
+        field_path = f'position[{channel}]' if multi_c else f'position[{i}]'
+        specs[nm] = SignalSpec(nm, mi.command, field_path, resample='zoh', unit=unit)
+    multi_t = len(mi.torque_frames) > 1
+    for frame, topic in zip(mi.torque_frames, mi.torque_topics):
+        nm = f'torque_{frame}' if multi_t else 'torque'
+        specs[nm] = SignalSpec(nm, topic, 'wrench.torque.z', resample='linear', optional=True,
+                               unit='N m')
     return TopicMap(specs, time_base='header', source=f'default map of {mi.machine}',
                     machine=mi.machine)
 

@@ -21,7 +21,7 @@ class StartupParameterError(ValueError):
     """A node parameter the node cannot start with; the message is one line."""
 
 
-def startup_errors() -> tuple[type, ...]:
+def startup_errors() -> tuple[type[Exception], ...]:
     """What a node's start-up raises for a bad parameter: ours, and rclpy's own (e.g.
     ``use_sim_time:=abc``, refused while rclpy's ``Node`` declares it)."""
     from rclpy.exceptions import ParameterException
@@ -35,7 +35,7 @@ def startup_error_text(exc: Exception) -> str:
     return one_line(f'bad parameter: {exc}')
 
 
-def one_line(text: str) -> str:
+def one_line(text: object) -> str:
     """``text`` on one line (line breaks of multi-line messages become '; ')."""
     return '; '.join(part.strip() for part in str(text).splitlines() if part.strip())
 

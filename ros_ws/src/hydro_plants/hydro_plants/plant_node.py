@@ -64,6 +64,7 @@ import json
 import os
 import sys
 import time
+from typing import Any
 from collections import Counter
 
 import rclpy
@@ -202,8 +203,8 @@ class PlantNode(Node):
         self.finished = False
         self.failure = ''
         self.wall_s = 0.0
-        self.rt = {'deadline_misses': 0, 'max_lateness_s': 0.0, 'skipped_slots': 0,
-                   'command_age_s': []}
+        self.rt: dict[str, Any] = {'deadline_misses': 0, 'max_lateness_s': 0.0,
+                                   'skipped_slots': 0, 'command_age_s': []}
         self._enc_clock = cdr.ClockEncoder()
         self._enc_js = cdr.JointStateEncoder('', mi.joints)
         self._enc_p = [(self.pub_p[n], cdr.FluidPressureEncoder(n), n, mi.pressure(n))
@@ -324,8 +325,8 @@ class PlantNode(Node):
         for pub, enc, name, topic in self._enc_p:
             pub.publish(enc.encode(stamp_ns, m.pressures[name]))
             counts[topic] += 1
-        for pub, enc, j, topic in self._enc_tq:
-            pub.publish(enc.encode(stamp_ns, torque=(0.0, 0.0, m.torque[j])))
+        for pub, tq_enc, j, topic in self._enc_tq:
+            pub.publish(tq_enc.encode(stamp_ns, torque=(0.0, 0.0, m.torque[j])))
             counts[topic] += 1
 
     def stamp_now(self) -> int:

@@ -52,7 +52,13 @@ def run_lockstep(adapter: Any, controller: Any, trajectory: Any, duration: float
         A machine adapter of :mod:`hydro_plants.machines` (freshly made: its state is where
         the plant node would start).
     controller:
-        A controller of :mod:`hydro_controllers.registry` (reset first).
+        A controller of :mod:`hydro_controllers.registry` (reset first), commanding every
+        channel; or a list of ``(controller, channels)`` pairs, one per controller node of a
+        machine commanded by several (one per hoist): each commands the channels named (by
+        the interface's command names; a law with ``use_channels`` is told them first, as the
+        controller node does), and the period's command is merged channel by channel, as
+        the plant node merges the messages of a stamp. A failing or non-finite law, or one
+        giving another number of values, answers neutral on its channels.
     trajectory:
         The reference node's trajectory.
     duration:
@@ -87,8 +93,19 @@ def run_lockstep(adapter: Any, controller: Any, trajectory: Any, duration: float
     n_cmd = len(mi.commands)
     multi_j, multi_c = len(mi.joints) > 1, n_cmd > 1
     sup = CommandSupervisor(n_cmd, lo, hi, adapter.neutral, watchdog_periods)
-    controller.reset()
     neutral = [0.0] * n_cmd
+    laws: list[tuple[Any, list[int]]] | None = None
+    if isinstance(controller, (list, tuple)):
+        laws = []
+        for law, channels in controller:
+            idx = [mi.commands.index(c) for c in channels]
+            if hasattr(law, 'use_channels'):
+                law.use_channels(tuple(channels))
+            law.reset()
+            laws.append((law, idx))
+        controller = laws[0][0]      # its diagnostics are recorded
+    else:
+        controller.reset()
     cols: dict[str, list[float]] = {k: [] for k in ('t', 'position', 'reference',
                                                     'ref_velocity', 'command')}
     true_cols: dict[str, list[float]] = {}
@@ -102,12 +119,24 @@ def run_lockstep(adapter: Any, controller: Any, trajectory: Any, duration: float
             true_cols.setdefault(key, []).append(value)
         meas = adapter.measure(t_ns)
         ref = preview_reference(trajectory, t_ns, period_ns)
-        try:
-            values = [float(v) for v in controller.update(t, meas, ref)]
-            if not all(math.isfinite(v) for v in values):
+        if laws is None:
+            try:
+                values = [float(v) for v in controller.update(t, meas, ref)]
+                if not all(math.isfinite(v) for v in values):
+                    values = neutral
+            except Exception:  # noqa: BLE001 -- the controller node answers neutral, so do we
                 values = neutral
-        except Exception:  # noqa: BLE001 -- the controller node answers neutral, so do we
-            values = neutral
+        else:
+            values = list(neutral)
+            for law, idx in laws:
+                try:
+                    answer = [float(v) for v in law.update(t, meas, ref)]
+                    if len(answer) != len(idx) or not all(math.isfinite(v) for v in answer):
+                        continue
+                except Exception:  # noqa: BLE001 -- neutral on this law's channels
+                    continue
+                for i, v in zip(idx, answer):
+                    values[i] = v
         command = sup.command_for_period(t, values)
         cols['t'].append(t)
         cols['position'].append(meas.position[0])

@@ -99,13 +99,19 @@ def stop_first(child, timeout: float = 15.0) -> None:
 
 
 def controller_params(args, family: str, controller_id: str, params_file: str = '',
-                      activate_at: float = -1.0, warmup: int = 0, *, machine: str) -> dict:
+                      activate_at: float = -1.0, warmup: int = 0, *, machine: str,
+                      channels: list[str] | None = None) -> dict:
+    """The ROS parameters of one controller node (``channels``: the command channels it
+    commands; None = every channel of the machine)."""
     # no use_sim_time for controllers and the reference: they work on message stamps only, and
     # a time source would run a Python /clock callback every period on the loop's critical path
-    return {'machine': machine, 'family': family, 'params_file': params_file,
-            'mode': args.mode, 'control_rate': args.rate, 'controller_id': controller_id,
-            'activate_at': activate_at, 'warmup_periods': warmup,
-            'min_command_subscribers': 2}
+    params = {'machine': machine, 'family': family, 'params_file': params_file,
+              'mode': args.mode, 'control_rate': args.rate, 'controller_id': controller_id,
+              'activate_at': activate_at, 'warmup_periods': warmup,
+              'min_command_subscribers': 2}
+    if channels:
+        params['channels'] = list(channels)
+    return params
 
 
 def run_machine(args, out: Path, controllers: list[dict], machine: str, record: bool = True,
@@ -113,7 +119,8 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     """Run one closed-loop node set of ``machine`` (recorder, plant, reference, controllers)
     in the machine's namespace; returns the plant summary. ``controllers``: list of dicts with
     keys family, id and optionally params_file, activate_at, warmup, start_delay_s (wall
-    seconds after the run starts; for swap-in controllers). ``on_progress(nodes, t)`` is called
+    seconds after the run starts; for swap-in controllers), channels (the command channels it
+    commands: one controller per hoist; default every channel). ``on_progress(nodes, t)`` is called
     with the simulated time the plant last reported (fault injection in tests, custom
     monitoring). ``args`` needs mode, rate, duration, seed, plant_params, preset, load,
     watchdog_periods, trajectory, domain_id."""
@@ -157,7 +164,7 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
             nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
                         controller_params(args, c['family'], c['id'], c.get('params_file', ''),
                                           c.get('activate_at', -1.0), c.get('warmup', 0),
-                                          machine=machine),
+                                          machine=machine, channels=c.get('channels')),
                         namespace=namespace, node_name=f"controller_{c['id']}")
         plant_log = out / 'logs' / 'plant.log'
         t_start = time.monotonic()
@@ -173,7 +180,8 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
                                 controller_params(args, c['family'], c['id'],
                                                   c.get('params_file', ''),
                                                   c.get('activate_at', -1.0),
-                                                  c.get('warmup', 50), machine=machine),
+                                                  c.get('warmup', 50), machine=machine,
+                                                  channels=c.get('channels')),
                                 namespace=namespace, node_name=f"controller_{c['id']}")
             t = last_progress(plant_log)
             if on_progress is not None and t is not None:
