@@ -142,3 +142,29 @@ def test_reference_object():
     ref = reference(Constant(0.25), 1.5)
     assert ref.stamp_ns == 1_500_000_000
     assert ref.position == [0.25] and ref.jerk == [0.0]
+
+
+def test_a_task_repeated_as_trials_runs_back_to_back():
+    """Trials: the task again and again from where it ended (the plant is not reset), the
+    reference holding the task's end after the last trial; a task that does not end where it
+    starts cannot be repeated."""
+    from hydro_controllers.trajectories import Trials, make_trajectory
+    task = {'type': 'cycloidal', 'start': 0.0, 't0': 0.5, 'segments': [[0.2, 1.0, 0.5],
+                                                                      [-0.2, 1.0, 0.5]]}
+    one = make_trajectory(task)
+    tr = make_trajectory({'type': 'trials', 'trials': 3, 'trajectory': task})
+    assert isinstance(tr, Trials) and tr.duration == pytest.approx(3 * one.duration)
+    T = one.duration
+    for t in (0.0, 0.7, 1.3, 2.9):
+        for i in range(3):
+            assert tr.sample(t + i * T) == pytest.approx(one.sample(t)), (t, i)
+        assert tr.trial(t + T) == 1
+    assert tr.sample(10 * T) == pytest.approx(one.sample(T))
+    with pytest.raises(ValueError, match='must end where it starts'):
+        make_trajectory({'type': 'trials', 'trials': 2, 'trajectory': {
+            'type': 'cycloidal', 'start': 0.0, 'segments': [[0.2, 1.0, 0.5]]}})
+    for bad in ({'type': 'trials', 'trials': 0, 'trajectory': task},
+                {'type': 'trials', 'trials': 2}, {'type': 'trials', 'trials': 2.5,
+                                                  'trajectory': task}):
+        with pytest.raises(ValueError, match="'trials'"):
+            make_trajectory(bad)

@@ -55,8 +55,26 @@ class PeriodicExcitation:
         u += self.kp * (centre - q) + self.offset
         return max(-1.0, min(1.0, u))
 
+    channels: tuple[str, ...] = ()
+    per_channel: dict[str, tuple['PeriodicExcitation', int]] = {}
+
+    def use_channels(self, channels: tuple[str, ...]) -> None:
+        """Command these channels (the controller node's ``channels``): each with its own
+        settings from the file's ``channels`` section (``{channel: {joint: index, centre, kp,
+        offset, sweep, schedule}}``, unnamed keys as the file's top level), else with the
+        top-level settings, pulled towards its own joint (``joint``: the index in the joint
+        state; default the channel's place in ``channels``, the first joint beyond the
+        joints measured)."""
+        self.channels = tuple(channels)
+
     def update(self, t: float, meas: Measurement, ref: Reference) -> list[float]:
-        return [self.command(t, meas.position[0])]
+        if len(self.channels) <= 1:
+            return [self.command(t, meas.position[0])]
+        out = []
+        for k, name in enumerate(self.channels):
+            law, joint = self.per_channel.get(name, (self, k))
+            out.append(law.command(t, meas.position[min(joint, len(meas.position) - 1)]))
+        return out
 
 
 EXPERIMENTS = ('excitation',)
@@ -73,10 +91,28 @@ def packaged_experiment_file(machine: str, name: str = 'excitation'):
     return package_file(ref) if ref else None
 
 
+def _excitation(cfg: dict, where: str) -> PeriodicExcitation:
+    unknown = set(cfg) - {'centre', 'kp', 'offset', 'sweep', 'schedule', 'family', 'channels',
+                          'joint'}
+    if unknown:
+        raise ValueError(f'{where}: unknown keys {sorted(unknown)}')
+    try:
+        schedule = [ExcitationSegment(float(s['amplitude']), float(s['frequency']),
+                                      float(s['duration'])) for s in cfg.get('schedule') or []]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f'{where}: schedule entries need amplitude, frequency, '
+                         f'duration ({exc})') from None
+    return PeriodicExcitation(schedule or None, float(cfg.get('centre', 0.45)),
+                              float(cfg.get('kp', 1.5)), float(cfg.get('offset', 0.0)),
+                              float(cfg.get('sweep', 0.3)))
+
+
 def make_experiment(name: str, params_file: str | None = None) -> PeriodicExcitation:
     """An identification experiment by name; its optional YAML file holds
     ``{centre: rad, sweep: rad, kp: 1/rad, offset: -,
-    schedule: [{amplitude, frequency, duration}, ...]}``."""
+    schedule: [{amplitude, frequency, duration}, ...]}`` and, for a machine of several
+    command channels, optionally ``channels: {<channel>: {joint: index, ...the same keys}}``
+    (per channel; keys it does not name are the top level's)."""
     if name not in EXPERIMENTS:
         raise ValueError(f'unknown experiment {name!r}; known: {EXPERIMENTS}')
     if not params_file:
@@ -86,15 +122,19 @@ def make_experiment(name: str, params_file: str | None = None) -> PeriodicExcita
         cfg = yaml.safe_load(f) or {}
     if not isinstance(cfg, dict):
         raise ValueError(f'{params_file}: must hold a mapping')
-    unknown = set(cfg) - {'centre', 'kp', 'offset', 'sweep', 'schedule', 'family'}
-    if unknown:
-        raise ValueError(f'{params_file}: unknown keys {sorted(unknown)}')
-    try:
-        schedule = [ExcitationSegment(float(s['amplitude']), float(s['frequency']),
-                                      float(s['duration'])) for s in cfg.get('schedule') or []]
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ValueError(f'{params_file}: schedule entries need amplitude, frequency, '
-                         f'duration ({exc})') from None
-    return PeriodicExcitation(schedule or None, float(cfg.get('centre', 0.45)),
-                              float(cfg.get('kp', 1.5)), float(cfg.get('offset', 0.0)),
-                              float(cfg.get('sweep', 0.3)))
+    law = _excitation(cfg, str(params_file))
+    channels = cfg.get('channels') or {}
+    if not isinstance(channels, dict):
+        raise ValueError(f'{params_file}: channels must map channel names to settings')
+    per: dict[str, tuple[PeriodicExcitation, int]] = {}
+    for k, (channel, own) in enumerate(channels.items()):
+        if not isinstance(own, dict):
+            raise ValueError(f'{params_file}: channels.{channel} must be a mapping')
+        top = {key: v for key, v in cfg.items() if key not in ('channels', 'family')}
+        joint = own.get('joint', k)
+        if isinstance(joint, bool) or not isinstance(joint, int) or joint < 0:
+            raise ValueError(f'{params_file}: channels.{channel}.joint must be an index >= 0')
+        per[str(channel)] = (_excitation({**top, **own}, f'{params_file}: channels.{channel}'),
+                             joint)
+    law.per_channel = per
+    return law

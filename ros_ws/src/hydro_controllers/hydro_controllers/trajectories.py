@@ -268,6 +268,48 @@ class MinimumJerk(Trajectory):
                 d / (T * T * T) * (60.0 - 360.0 * x + 360.0 * x2))
 
 
+class Trials(Trajectory):
+    """A task repeated as trials, back to back: trial i runs ``trajectory`` over
+    [i T, (i + 1) T), T = ``period`` (default: the task's duration), and the reference stays at
+    the task's end after the last trial. The machine is not reset between trials (the plant
+    runs on), so each trial starts in the state the previous one left it: what repetitive and
+    iterative-learning controllers (and a double-lift crane's repeated lifts) are tuned on.
+    ``trial(t)`` is the index of the trial at time t.
+
+    The task must end where it started (position, and rest) for the trials to join smoothly;
+    :func:`make_trajectory` checks the position.
+    """
+
+    def __init__(self, trajectory: Trajectory, trials: int, period: float | None = None):
+        if trials < 1:
+            raise ValueError('trials: need at least one trial')
+        task = trajectory.duration if period is None else float(period)
+        if not (math.isfinite(task) and task > 0):
+            raise ValueError('trials: the task needs a finite duration > 0 (or a period)')
+        self.task, self.trials, self.period = trajectory, int(trials), task
+        self.joints = trajectory.joints
+        self.start = trajectory.start
+        self.duration = self.trials * self.period
+
+    def trial(self, t: float) -> int:
+        return min(self.trials - 1, max(0, int(t // self.period)))
+
+    def _local(self, t: float) -> float:
+        if t >= self.duration:
+            return self.period
+        return t - self.trial(t) * self.period
+
+    def sample(self, t: float) -> Sample:
+        return self.task.sample(self._local(t))
+
+    def sample_joints(self, t: float) -> tuple[list[float], list[float], list[float], list[float]]:
+        return self.task.sample_joints(self._local(t))
+
+    @property
+    def starts(self) -> list[float]:
+        return self.task.starts
+
+
 class JointSet(Trajectory):
     """One single-joint trajectory per joint.
 
@@ -331,7 +373,7 @@ _SPECS: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
 }
 _ALIASES = {'multi_cycloidal': 'cycloidal', 'min_jerk': 'minimum_jerk', 'quintic': 'minimum_jerk',
             'hold': 'constant'}
-TRAJECTORY_TYPES = tuple(sorted(_SPECS)) + ('joints',)
+TRAJECTORY_TYPES = tuple(sorted(_SPECS)) + ('joints', 'trials')
 
 
 def make_trajectory(spec: dict[str, Any]) -> Trajectory:
@@ -340,7 +382,8 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
     Examples: ``{'type': 'cycloidal', 'start': 0.0, 't0': 1.0, 'segments': [[0.4, 1.6, 1.4],
     [-0.4, 5.0, 1.0]]}``, ``{'type': 'sine', 'offset': 0.2, 'amplitude': 0.1, 'frequency':
     0.25}``, ``{'type': 'minimum_jerk', 'start': 0, 'goal': 0.5, 'duration': 2}``,
-    ``{'type': 'constant', 'position': 0.1}``, ``{'type': 'joints', 'joints': [spec, ...]}``.
+    ``{'type': 'constant', 'position': 0.1}``, ``{'type': 'joints', 'joints': [spec, ...]}``,
+    ``{'type': 'trials', 'trials': 5, 'trajectory': spec}`` (:class:`Trials`).
     Segments may also be dicts ``{'displacement', 'duration', 'dwell_after'}`` or, in seed
     001's form, ``{'acceleration', 'omega', 'dwell_after'}`` (A in m/s^2, omega in rad/s).
 
@@ -363,6 +406,24 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
     # whatever the spec holds (not necessarily a string): an unknown type is reported below
     kind: Any = spec.get('type')
     kind = _ALIASES.get(kind, kind)
+    if kind == 'trials':
+        unknown_keys = sorted(set(spec) - {'type', 'trials', 'trajectory', 'period'})
+        n, inner = spec.get('trials'), spec.get('trajectory')
+        if unknown_keys or isinstance(n, bool) or not isinstance(n, int) or n < 1 \
+                or not isinstance(inner, dict):
+            raise ValueError("trajectory 'trials': needs 'trials' (a whole number >= 1) and "
+                             "'trajectory' (a spec), optionally 'period' (s)"
+                             + (f'; unknown: {", ".join(unknown_keys)}' if unknown_keys else ''))
+        task = make_trajectory(inner)
+        period = spec.get('period')
+        if period is not None and (isinstance(period, bool)
+                                   or not isinstance(period, (int, float))):
+            raise ValueError("trajectory 'trials': 'period' must be a number of seconds")
+        end = task.sample_joints(task.duration if period is None else float(period))[0]
+        if any(abs(e - s0) > 1e-9 for e, s0 in zip(end, task.starts)):
+            raise ValueError("trajectory 'trials': the task must end where it starts "
+                             f'(starts {task.starts}, ends {end})')
+        return Trials(task, n, None if period is None else float(period))
     if kind == 'joints':
         joints = spec.get('joints')
         if not isinstance(joints, (list, tuple)) or not joints:
@@ -489,5 +550,6 @@ def default_spec(machine: str) -> dict[str, Any]:
 
 
 __all__ = ['Trajectory', 'Constant', 'Sine', 'MultiCycloidal', 'MinimumJerk', 'JointSet',
+           'Trials',
            'reference', 'make_trajectory', 'default_trajectory', 'default_spec',
            'paper_sine_spec', 'TRAJECTORY_TYPES']
