@@ -55,8 +55,10 @@ counts per topic, supervision counters and events, realtime statistics). Paramet
 at start-up (``ros2 param get/list/dump`` work; changes are refused); a bad one is a one-line
 error naming it and what it allows (exit 2).
 
-Run: ``ros2 run hydro_plants plant_node --ros-args -p params_file:=crane.yaml`` or
-``python -m hydro_plants.plant_node --ros-args -p duration:=10.0``.
+Run: ``ros2 run hydro_plants plant_node --ros-args -r __ns:=/crane -p params_file:=my.yaml``
+or ``python -m hydro_plants.plant_node --ros-args -p machine:=forestry_crane -p duration:=10.0``
+(``machine``: an installed machine plug-in; by default the one whose namespace the node runs
+in).
 """
 from __future__ import annotations
 

@@ -29,9 +29,9 @@ Run it as its own process::
         -p machine:=forestry_crane
 
 Parameters: ``output`` (directory, must not exist or be empty; default
-``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list of topic names), ``machine`` (a machine id
-of :mod:`hydro_msgs_py.interfaces`: record all its topics), ``all`` (record every topic that
-appears), ``flush_period`` (s, default 0.5), ``poll_period`` (s, default 0.2),
+``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list of topic names), ``machine`` (an
+installed machine, :mod:`hydro_msgs_py.plugins`: record all its topics), ``all`` (record
+every topic that appears), ``flush_period`` (s, default 0.5), ``poll_period`` (s, default 0.2),
 ``compression`` (``none``, ``zstd`` or ``lz4`` MCAP chunk compression; default ``none`` as
 rosbag2's default preset).
 
