@@ -282,16 +282,17 @@ def test_realtime_swap_happens_at_the_run_time_asked(tmp_path):
     status. Before, it counted from its own first stamp, so a controller that joined a few
     seconds into the run swapped that much late (here: after the end of the run)."""
     out = tmp_path / 'rtswap'
-    # it joins 4 wall seconds after the start (1-3 s into the run) and may take 3 s to come up
-    # on a loaded machine: activate_at 7 leaves it time to claim ahead
-    run_crane(crane_args(duration=9.0, mode='realtime'), out, [
+    # it joins 4 wall seconds after the start (1-3 s into the run) and may take 3-4 s to come
+    # up on a loaded machine (a CI run: attached 6.1 s into the run); it must be warm a
+    # takeover lead (1 s) before activate_at to claim it: 9 s leaves room
+    run_crane(crane_args(duration=11.0, mode='realtime'), out, [
         {'family': 'pid', 'id': 'pid'},
-        {'family': 'smc1_sd', 'id': 'smc1_sd', 'activate_at': 7.0, 'warmup': 50,
+        {'family': 'smc1_sd', 'id': 'smc1_sd', 'activate_at': 9.0, 'warmup': 50,
          'start_delay_s': 4.0}], quiet=True)
     d = load_run(out / 'bag', 'forestry_crane')
     firsts = [t for t, s in zip(d.t, d.source) if s == 'smc1_sd']
     assert firsts, 'the second controller never commanded'
     # the first answer at or after the claimed stamp (a tick is ~1 ms, late ones a few)
-    assert 6.99 <= firsts[0] <= 7.05, firsts[0]
+    assert 8.99 <= firsts[0] <= 9.05, firsts[0]
     claim = [c for c in d.claims if c['controller'] == 'smc1_sd']
-    assert claim and abs(claim[0]['t'] - 7.0) < 2e-3
+    assert claim and abs(claim[0]['t'] - 9.0) < 2e-3
