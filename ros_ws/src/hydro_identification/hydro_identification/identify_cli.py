@@ -1,10 +1,10 @@
 """``hydro-identify``: calibrate machine models from recordings, validate them.
 
-    hydro-identify fit --recording RUN_DIR [--map topics.yaml] --model forestry_crane \\
+    hydro-identify fit --recording RUN_DIR [--map topics.yaml] --model MACHINE \\
         --params nominal.yaml --out OUT_DIR
-    hydro-identify validate --recording OTHER_RUN --model forestry_crane \\
+    hydro-identify validate --recording OTHER_RUN --model MACHINE \\
         --params OUT_DIR/params.yaml --out OUT_DIR2
-    hydro-identify diagnose --recording RUN_DIR --model pneumatic_cylinder --out OUT_DIR3
+    hydro-identify diagnose --recording RUN_DIR --model MACHINE --out OUT_DIR3
 
 Models: every installed machine with an identification model (plug-ins, ``--model`` lists
 them); a model's own procedure (``--method paper``, e.g. the crane's seed 000 Sect. 4.1) is

@@ -422,8 +422,8 @@ class TopicMap:
 
 
 def default_map(machine: Any) -> TopicMap:
-    """The topic map of our own recordings of ``machine`` (a model id such as
-    ``'forestry_crane'`` or a :class:`~hydro_msgs_py.interfaces.MachineInterface`).
+    """The topic map of our own recordings of ``machine`` (an installed
+    machine's id or a :class:`~hydro_msgs_py.interfaces.MachineInterface`).
 
     Built from the interface: per joint ``position`` (``joint_states`` ``position[i]``) and
     ``force`` (``effort[i]``, the actuator force; optional); per pressure ``<name>_pressure``

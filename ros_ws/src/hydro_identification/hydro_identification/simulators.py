@@ -23,7 +23,7 @@ class WindowSimulator:
     ----------
     kernel:
         ``simulate_batch(x0 (B, nx), u (B, N), tau (B, N), params (B, P), dt, nsub)`` ->
-        states (B, N + 1, nx), e.g. :func:`hydro_plants.forestry_crane.kernels.simulate_batch`.
+        states (B, N + 1, nx), e.g. a machine's ``kernels.simulate_batch``.
     base_vector:
         (P,) parameter vector of the model; candidates replace some of its entries.
     index:

@@ -23,8 +23,8 @@ class MachineInterface:
     ``<ns>/joint_torque/<frame>`` for several (:attr:`torque_topics`).
     """
 
-    machine: str                      # model id, e.g. 'forestry_crane'
-    namespace: str                    # e.g. '/crane'
+    machine: str                      # the machine's id (its plug-in's name)
+    namespace: str                    # absolute, e.g. '/<machine>'
     joints: tuple[str, ...]
     joint_units: tuple[str, ...]      # 'rad' or 'm' per joint
     pressures: tuple[str, ...]        # names of the pressure topics

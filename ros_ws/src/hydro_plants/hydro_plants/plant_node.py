@@ -56,7 +56,7 @@ at start-up (``ros2 param get/list/dump`` work; changes are refused); a bad one 
 error naming it and what it allows (exit 2).
 
 Run: ``ros2 run hydro_plants plant_node --ros-args -r __ns:=/crane -p params_file:=my.yaml``
-or ``python -m hydro_plants.plant_node --ros-args -p machine:=forestry_crane -p duration:=10.0``
+or ``python -m hydro_plants.plant_node --ros-args -p machine:=MACHINE -p duration:=10.0``
 (``machine``: an installed machine plug-in; by default the one whose namespace the node runs
 in).
 """

@@ -26,7 +26,7 @@ Run it as its own process::
     python -m hydro_recording.recorder_node --ros-args -p output:=run/bag \\
         -p topics:="['/clock','/crane/joint_states']"
     python -m hydro_recording.recorder_node --ros-args -p output:=run/bag \\
-        -p machine:=forestry_crane
+        -p machine:=MACHINE
 
 Parameters: ``output`` (directory, must not exist or be empty; default
 ``rosbag2_YYYY_MM_DD-HH_MM_SS``), ``topics`` (list of topic names), ``machine`` (an
