@@ -248,3 +248,37 @@ def test_messages_serialized_by_rclpy_decode(tmp_path):
     assert stamp == 7 * 10**9 + 500 and list(m.position) == [0.25] and list(m.effort) == [-3.0]
     [(_, stamp, t)] = list(rec.messages('/r'))
     assert stamp == 8 * 10**9 and list(t.points[0].positions) == [0.5]
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_indexed_reading_orders_overlapping_chunks_like_the_mcap_reader(tmp_path, compression):
+    """The chunk reader (records walked without the mcap reader's per-message objects) gives
+    the same messages in the same log-time order as ``mcap``'s own reader, also where chunks
+    overlap in time and messages inside a chunk are out of order; chunks without a wanted
+    topic are skipped, topics filter alike."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+    path = tmp_path / 'overlap.mcap'
+    rng = np.random.default_rng(3)
+    with open(path, 'wb') as f:
+        w = Writer(f, chunk_size=600, compression=getattr(CompressionType, compression.upper()))
+        w.start('ros2', 'test')
+        sid = w.register_schema('sensor_msgs/msg/FluidPressure', 'ros2msg', b'')
+        cids = [w.register_channel(f'/t{i}', 'cdr', sid) for i in range(3)]
+        # times jitter back and forth: consecutive chunks overlap, ties occur
+        times = np.cumsum(rng.integers(-30, 60, size=400)) + 10_000
+        for k, t in enumerate(times):
+            w.add_message(cids[k % 3 if k < 300 else 0], int(t), fluid_pressure(k), int(t) + 1,
+                          sequence=k)
+        w.finish()
+    rec = open_recording(path)
+    assert rec.file_infos[0].indexed
+    for topics in (None, ['/t1'], ['/t0', '/t2']):
+        with open(path, 'rb') as f:
+            ref = [(c.topic, m.log_time, m.publish_time, m.data)
+                   for _, c, m in make_reader(f).iter_messages(topics=topics,
+                                                               log_time_order=True)]
+        got = [tuple(m) for m in rec.raw_messages(topics)]
+        assert got == ref
+        assert [m[1] for m in got] == sorted(m[1] for m in got)
+    assert len(list(rec.raw_messages(['/t1']))) == 100

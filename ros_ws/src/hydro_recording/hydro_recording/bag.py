@@ -21,6 +21,8 @@ Pure reading code: no ROS import, works without DDS.
 """
 from __future__ import annotations
 
+import bisect
+import heapq
 import struct
 import warnings
 import zlib
@@ -29,9 +31,11 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, NamedTuple
 
 import yaml
-from mcap.exceptions import McapError
+from mcap import stream_reader as _mcap_stream
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError, UnsupportedCompressionError
 from mcap.reader import SeekingReader
-from mcap.records import Channel, Footer, Message, Schema
+from mcap.records import Channel, Chunk, Footer, Message, Schema
 from mcap.stream_reader import StreamReader
 
 from .errors import (NotARecordingError, RecordingError, TopicNotFoundError,
@@ -290,6 +294,86 @@ def _header_stamp_ns(msg: Any) -> int | None:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+_OP_MESSAGE = 0x05
+_MESSAGE_HEAD = struct.Struct('<HIQQ')      # channel id, sequence, log time, publish time
+_RECORD_HEAD = struct.Struct('<BQ')         # opcode, record length
+
+
+def _chunk_data(chunk: Chunk) -> bytes:
+    """A chunk's records, decompressed and checked against its CRC (as the mcap reader does,
+    with the same compression modules)."""
+    if chunk.compression == 'zstd':
+        if _mcap_stream.zstandard is None:
+            raise UnsupportedCompressionError('zstandard')
+        data = _mcap_stream.zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    elif chunk.compression == 'lz4':
+        if _mcap_stream.lz4 is None:
+            raise UnsupportedCompressionError('lz4')
+        data = _mcap_stream.lz4.decompress(chunk.data)
+    elif chunk.compression == '':
+        data = chunk.data
+    else:
+        raise UnsupportedCompressionError(chunk.compression)
+    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise ValueError(f'chunk CRC mismatch (expected {chunk.uncompressed_crc:#x}, '
+                         f'computed {zlib.crc32(data):#x})')
+    return data
+
+
+def _chunk_messages(data: bytes, topic_of: dict[int, str]) -> list[tuple[int, int, str, bytes]]:
+    """The messages of ``topic_of``'s channels in a chunk's records, as (log time, publish
+    time, topic, data), in log-time order (ties in record order). Walks the records with
+    struct instead of building a record object for each of them: the chunk holds every topic
+    of the recording, most of them unwanted."""
+    out: list[tuple[int, int, str, bytes]] = []
+    n = len(data)
+    pos = 0
+    head, msg_head = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
+    while pos < n:
+        op, length = head(data, pos)
+        body = pos + 9
+        pos = body + length
+        if pos > n:
+            raise ValueError(f'a record in a chunk runs past its end ({pos} > {n} bytes)')
+        if op == _OP_MESSAGE:
+            cid, _, log_time, pub_time = msg_head(data, body)
+            topic = topic_of.get(cid)
+            if topic is not None:
+                out.append((log_time, pub_time, topic, data[body + 22:pos]))
+    if any(out[i][0] > out[i + 1][0] for i in range(len(out) - 1)):
+        out.sort(key=lambda m: m[0])
+    return out
+
+
+def _indexed_messages(f: Any, wanted: set[str] | None) -> Iterator[RawMessage]:
+    """The messages of ``wanted`` topics (all when None) of an indexed MCAP file in log-time
+    order, chunk by chunk through its chunk indexes (chunks that hold none of the wanted
+    channels are not read). Chunks are taken in the order of their first log time; messages
+    of overlapping chunks are merged, so the order is the same as the mcap reader's
+    ``log_time_order=True``, without its per-message heap."""
+    summary = SeekingReader(f, validate_crcs=True).get_summary()
+    topic_of = {cid: ch.topic for cid, ch in summary.channels.items()
+                if wanted is None or ch.topic in wanted}
+    chunks = [ci for ci in summary.chunk_indexes
+              if not ci.message_index_offsets or wanted is None
+              or any(cid in topic_of for cid in ci.message_index_offsets)]
+    chunks.sort(key=lambda ci: (ci.message_start_time, ci.chunk_start_offset))
+    pending: list[tuple[int, int, str, bytes]] = []
+    for i, ci in enumerate(chunks):
+        f.seek(ci.chunk_start_offset + 1 + 8)
+        msgs = _chunk_messages(_chunk_data(Chunk.read(ReadDataStream(f))), topic_of)
+        pending = list(heapq.merge(pending, msgs, key=lambda m: m[0])) if pending else msgs
+        if i + 1 < len(chunks):
+            # what is before the next chunk's first message cannot be overtaken any more
+            limit = chunks[i + 1].message_start_time
+            cut = bisect.bisect_left([m[0] for m in pending], limit)
+        else:
+            cut = len(pending)
+        for m in pending[:cut]:
+            yield RawMessage(m[2], m[0], m[1], m[3])
+        pending = pending[cut:]
+
+
 class Recording:
     """An opened recording. Create it with :func:`open_recording`.
 
@@ -411,12 +495,9 @@ class Recording:
             with open(info.path, 'rb') as f:
                 ch: Channel | None     # None: a message of a channel not (yet) seen
                 if info.indexed:
-                    reader = SeekingReader(f, validate_crcs=True)
-                    it = reader.iter_messages(topics=None if wanted is None else list(wanted),
-                                              log_time_order=True)
-                    for _, ch, m in it:
+                    for m in _indexed_messages(f, wanted):
                         count += 1
-                        yield RawMessage(ch.topic, m.log_time, m.publish_time, m.data)
+                        yield m
                 else:
                     channels: dict[int, Channel] = {}
                     for rec in StreamReader(f, validate_crcs=True).records:
