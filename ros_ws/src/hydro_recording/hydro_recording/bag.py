@@ -352,6 +352,8 @@ def _indexed_messages(f: Any, wanted: set[str] | None) -> Iterator[RawMessage]:
     of overlapping chunks are merged, so the order is the same as the mcap reader's
     ``log_time_order=True``, without its per-message heap."""
     summary = SeekingReader(f, validate_crcs=True).get_summary()
+    if summary is None:           # the scan found one: the file changed since
+        raise ValueError('the file\'s summary is no longer readable')
     topic_of = {cid: ch.topic for cid, ch in summary.channels.items()
                 if wanted is None or ch.topic in wanted}
     chunks = [ci for ci in summary.chunk_indexes
