@@ -298,3 +298,62 @@ def test_cli_on_a_realtime_recording(tmp_path):
     # realtime command timing jitters by a period: the width is looser than in lockstep
     assert first['parameters']['width'] == pytest.approx(0.06, rel=0.35)
     assert rep['gap_after']['position'] < 0.5 * rep['gap_before']['position']
+
+
+@pytest.fixture(scope='module')
+def long_record():
+    """24 s with a hidden 0.06 dead-zone: 12 windows of 2 s, so a diagnosis screens (6
+    windows, half the substeps) and fits only the leaders on every window."""
+    return measured({'valve_deadzone': {'width': 0.06}}, seed=7, duration=24.0)
+
+
+def _diagnoser(uni, **kw):
+    params = nominal()
+    cond = MODEL.condition(uni, params)
+    sim = MODEL.simulator(params, cond, uni.period, 2.0, burn_in_s=0.5)
+    meas = sim.measured({'position': cond['q'], 'chamber_a_pressure': cond['pa'],
+                         'chamber_b_pressure': cond['pb']})
+    return Diagnoser(sim, meas, cond['u'], cond['qd'], **kw), params
+
+
+def test_screening_names_what_the_full_search_names(long_record):
+    """The quick pass (a spread subset of the windows at half the substeps, only candidates
+    within reach of the leader fitted on every window) gives the verdict of the search that
+    fits every candidate on every window at the full substeps, sizes within 1 %."""
+    uni, _ = long_record
+    lines: list[str] = []
+    quick, params = _diagnoser(uni, progress=lines.append)
+    assert quick.screen is not quick.full and quick.screen.fine is not None
+    assert quick.screen.sim.substeps * 2 == quick.full.sim.substeps
+    assert any('screening at 5 of 10 substeps' in m for m in lines), lines[:3]
+    slow, _ = _diagnoser(uni, screen_windows=0)
+    assert slow.screen is slow.full
+    a = quick.run(MODEL.candidates(params), max_effects=2)
+    b = slow.run(MODEL.candidates(params), max_effects=2)
+    assert [c.name for c in a['effects']] == [c.name for c in b['effects']] == \
+        ['valve_deadzone']
+    assert [c.name for c in a['recalibrations']] == [c.name for c in b['recalibrations']]
+    assert a['effects'][0].values[0] == pytest.approx(b['effects'][0].values[0], rel=0.01)
+    assert a['effects'][0].values[0] == pytest.approx(0.06, rel=0.05)
+
+
+def test_a_coarse_screen_unstable_at_some_values_simulates_them_at_full_substeps(long_record):
+    """Where the halved substeps cannot integrate a candidate (a stiff corner of its bounds:
+    here chamber B's hose capacitance at half its nominal, the lower bound of its
+    re-calibration), that candidate's rows are simulated at the full substeps; the other
+    rows keep the coarse result."""
+    uni, _ = long_record
+    dg, params = _diagnoser(uni)
+    view = dg.screen
+    name = 'chamber_b_capacitance'
+    c0 = MODEL.param_value(params, name)
+    values = np.array([[c0], [0.5 * c0]])
+    coarse = view.sim.simulate([name], values)
+    assert all(np.all(np.isfinite(v[0])) for v in coarse.values())
+    assert not all(np.all(np.isfinite(v[1])) for v in coarse.values())   # unstable at 5
+    out = dg._simulate([name], values, view)
+    fine = view.fine.sim.simulate([name], values[1:])
+    assert all(np.all(np.isfinite(v)) for v in fine.values())             # stable at 10
+    for k in out:
+        np.testing.assert_array_equal(out[k][1], fine[k][0])
+        np.testing.assert_array_equal(out[k][0], coarse[k][0])

@@ -12,9 +12,11 @@ The workflow, on a recording and a nominal model:
    recalibration_groups`). An effect that is exactly a change of base parameters (its
    ``same_as``) is represented by their re-calibration. Each candidate is fitted by output
    error (a batched grid over its bounds, local least squares for the promising ones; a
-   long record is screened on a spread subset of its windows and only the leaders are
-   fitted on all of them; the two leading candidates refined by the likelihood they are
-   scored with) and scored with the Bayesian information criterion summed over the signals,
+   long record is screened on a spread subset of its windows, integrated with half the
+   substeps where that leaves the nominal output unchanged, and only the leaders within
+   reach of the first are fitted on all of them at the full substeps; the two leading
+   candidates refined by the likelihood they are scored with) and scored with the Bayesian
+   information criterion summed over the signals,
    ``BIC = sum_i N_i ln(SSR_i / N_i) + k ln(sum_i N_i)`` (Schwarz 1978; one Gaussian error
    variance per signal, profiled out), with ``N_i`` the independent samples of signal i as
    the candidate sees them (:func:`projected_samples`): the record length times the residual
@@ -66,6 +68,9 @@ SCREEN_WINDOWS = 6
 #: candidates of the screening pass fitted again on every window (the best re-calibration
 #: and the best effect always among them)
 LEADERS = 3
+#: a screened candidate is fitted on every window unless its screening evidence is below
+#: the leader's divided by this (less twice the re-calibration margin)
+OUT_OF_REACH = 4.0
 #: candidates of the screening pass refined by local least squares after their grid
 SCREEN_LOCAL = 4
 #: candidates a round after the first screens again: the best of the round before (with the
@@ -73,6 +78,12 @@ SCREEN_LOCAL = 4
 NEXT_ROUND = 12
 #: grid points along each size of a candidate
 GRID = 9
+#: the screening pass integrates with half the substeps where that changes the nominal
+#: model's output on the screening windows by less than this fraction of its residual (RMS,
+#: every signal); a candidate whose coarse simulation is not finite (an integration unstable
+#: at its values) is simulated again at the full substeps. The leaders are always fitted and
+#: scored at the full substeps
+COARSE_TOLERANCE = 1e-3
 #: the smallest relative change of a base parameter a re-calibration reports: a parameter
 #: file is not known better than that, and a smaller change is the fit of residual structure
 RECALIBRATION_RESOLUTION = 0.01
@@ -246,14 +257,17 @@ def half_evidence(best: Candidate, other: Candidate, n: int) -> list[float]:
 
 
 class _View:
-    """One set of simulated windows of the record and the measured signals there."""
+    """One set of simulated windows of the record and the measured signals there;
+    ``fine``: the same windows at the full substeps, where ``sim`` integrates coarser."""
 
-    def __init__(self, sim, measured: dict[str, np.ndarray], scale: dict[str, float]):
+    def __init__(self, sim, measured: dict[str, np.ndarray], scale: dict[str, float],
+                 fine: '_View | None' = None):
         self.sim = sim
         self.meas = measured
         self.scale = scale
         self.n = len(sim.used)
         self.segment = sim.window - sim.burn
+        self.fine = fine
 
 
 class Diagnoser:
@@ -293,6 +307,7 @@ class Diagnoser:
             sub = simulator.subset(nw // screen_windows)
             pos = np.searchsorted(simulator.used, sub.used)
             self.screen = _View(sub, {k: v[pos] for k, v in measured.items()}, self.scale)
+            self.screen = self._coarse(self.screen)
         self.shift: _View | None = None
         if self.series is not None and nw >= 2:
             sh = simulator.shifted(simulator.window // 2)
@@ -302,6 +317,32 @@ class Diagnoser:
         base = self._residual_matrix(self._simulate([], np.zeros((1, 0))))[0]
         self.n_eff = dict(zip(measured, self.effective_samples(self.corr_lengths(base))))
 
+    def _coarse(self, view: _View) -> _View:
+        """``view`` integrated with half its substeps where the nominal model's output
+        changes by less than :data:`COARSE_TOLERANCE` of its residual there (``view`` itself
+        otherwise): the screening pass ranks candidates, the leaders are fitted at the full
+        substeps."""
+        n = view.sim.substeps // 2
+        if n < 1:
+            return view
+        coarse = _View(view.sim.with_substeps(n), view.meas, self.scale, fine=view)
+        fine_out = self._simulate([], np.zeros((1, 0)), view)
+        coarse_out = self._simulate([], np.zeros((1, 0)), coarse)
+        worst = 0.0
+        for k, y in view.meas.items():
+            a, b = fine_out[k][0], coarse_out[k][0]
+            if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+                return view
+            res = max(float(np.sqrt(np.mean((y - a) ** 2))), 1e-12 * self.scale[k])
+            worst = max(worst, float(np.sqrt(np.mean((b - a) ** 2))) / res)
+        if worst > COARSE_TOLERANCE:
+            self.say(f'screening at the full {view.sim.substeps} substeps (at {n} the nominal '
+                     f'output moves by {100 * worst:.2g} % of its residual)')
+            return view
+        self.say(f'screening at {n} of {view.sim.substeps} substeps (the nominal output moves '
+                 f'by {100 * worst:.2g} % of its residual); leaders at {view.sim.substeps}')
+        return coarse
+
     # --- simulation with the effects found so far ------------------------------------
     def _simulate(self, names: list[str], values: np.ndarray,
                   view: _View | None = None) -> dict[str, np.ndarray]:
@@ -309,8 +350,19 @@ class Diagnoser:
         values = np.atleast_2d(values)
         b = values.shape[0]
         fixed = np.repeat(np.array(self.fixed_values, dtype=float)[None, :], b, axis=0)
-        return view.sim.simulate(self.fixed_names + list(names),
-                                 np.concatenate([fixed, values], axis=1))
+        allv = np.concatenate([fixed, values], axis=1)
+        names = self.fixed_names + list(names)
+        out = view.sim.simulate(names, allv)
+        if view.fine is not None:
+            # a coarse integration unstable at some candidate's values: those at full substeps
+            bad = np.zeros(b, dtype=bool)
+            for v in out.values():
+                bad |= ~np.all(np.isfinite(v), axis=1)
+            if bad.any():
+                again = view.fine.sim.simulate(names, allv[bad])
+                for k in out:
+                    out[k][bad] = again[k]
+        return out
 
     def _residual_matrix(self, out: dict[str, np.ndarray],
                          view: _View | None = None) -> np.ndarray:
@@ -738,6 +790,11 @@ class Diagnoser:
                     top = next((c for c in scored if c.kind == kind), None)
                     if top is not None and top not in lead:
                         lead.append(top)
+                # not those out of reach of the first: evidence grows with the data, and
+                # what shows less than a quarter of the leader's on the screening windows
+                # cannot overtake it, nor come within the margins that decide, on all
+                reach = scored[0].delta_bic / OUT_OF_REACH - 2 * RECALIBRATION_MARGIN
+                lead = [c for c in lead if c is scored[0] or c.delta_bic >= reach]
                 full = []
                 for c in lead:
                     c.delta_bic = self.score(c, r0, self.local_fit(

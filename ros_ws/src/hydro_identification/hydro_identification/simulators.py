@@ -165,6 +165,14 @@ class WindowSimulator:
         sub.used = (sub.starts[:, None] + np.arange(self.burn, self.window)[None, :]).ravel()
         return sub
 
+    def with_substeps(self, substeps: int) -> 'WindowSimulator':
+        """The same simulator integrating with ``substeps`` substeps per period (a quicker,
+        coarser integration of the same windows)."""
+        import copy
+        sub = copy.copy(self)
+        sub.substeps = max(1, int(substeps))
+        return sub
+
     def measured(self, signals: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The measured signals at the samples the simulation covers."""
         return {k: np.asarray(signals[k])[self.used] for k in self.outputs}
