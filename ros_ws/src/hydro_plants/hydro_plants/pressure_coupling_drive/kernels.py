@@ -1,0 +1,378 @@
+"""Numerical core of the pressure-coupling drive: laws, right-hand side, RK4 integration.
+
+Ahn, Ho & Do, "Investigation of speed control of a pressure coupling energy saving hydraulic
+system", FPM 2011 (seed 003); equation numbers are the paper's:
+
+* secondary unit PM2, eqs. (1)-(2): Qi = beta Dmax w, Ti = beta Dmax dp, dp = ps - pr;
+* its losses, eqs. (3)-(6): Qloss = Cs dp, drawn from the HP line in both modes, so the flow
+  out of the HP line is q2 = Qi + Qloss (motoring: the unit takes Qi + Qloss; pumping, Qi < 0:
+  it returns |Qi| - Qloss); Tloss = T0 + Cv |w| + Cf |Ti| always opposes the rotation, so the
+  shaft torque is Ta = Ti - Tloss sgn(w) (motoring Ta = Ti - Tloss, pumping |Ta| = |Ti| +
+  Tloss: the hydraulic torque is "Ti - Tloss or Ti + Tloss", Sect. 2.2.2);
+* displacement control mechanism, eq. (7) in normalised form: tau beta' + beta = Kb w_dz,
+  Kb = Ksv / Dmax, with |beta| <= 1 a hard limit of the state (the rate is cut at the limit
+  and the state projected after each substep);
+* input dead-zone of the DCM voltage, eq. (14): w_dz = m (u - bp) above bp, m (u - bn) below
+  bn, 0 between;
+* HP accumulator, eqs. (8)-(9): p V^n = p0 V0^n, V' = -(q1 - q2 - qr), ps = gas pressure;
+  past V0 (accumulator empty, not in the paper) the line's own oil stiffness takes over,
+  ps = p0 - K (V - V0), floored at pr;
+* charging pump P1: q1 = u1 eta_v1 D1 n1, u1 from the on/off hysteresis of Sect. 4.2 (on until
+  ps reaches 150 bar, off until it falls to 125 bar) or a command override;
+* relief valve (200 bar, Sect. 4.1): qr = Kr max(ps - p_relief, 0), a steep linear
+  characteristic;
+* flywheel friction, eq. (10): Tfr = [Tc + (Ts - Tc) exp(-|w|/a)] sgn w + C w;
+* flywheel, eq. (11): J w' = Ta - Tfr - Tex, with Tex = T_brake sgn(w) - tau_ext (the brake
+  opposes the rotation; tau_ext is a signed external torque along +w).
+
+Every sgn(w) of a torque that opposes the motion is the smooth tanh(w / w_eps), so the
+right-hand side is continuous and a fixed-step integrator needs no event handling: a braked
+or stalled flywheel creeps at |w| of the order of w_eps instead of sticking.
+
+State ``[theta, w, beta, V_gas, pump_on, E_pump, E_drawn, E_recovered, E_relief]`` (rad, rad/s,
+1, m^3, 0/1, J, J, J, J): the energies are integrals of ps q (P1's delivery, what PM2 draws
+from the HP line when q2 > 0, what it returns when q2 < 0, what the relief valve spills).
+Inputs per period ``[u, pump, brake, tau_ext]`` (V; < 0 automatic hysteresis, 0 off, 1 on;
+N m >= 0; N m), held over the period. The parameter vector is in ``params.VECTOR_FIELDS``
+order, the index constants taken from ``params.SPEC``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hydro_plants.paramspec import refresh_stale_numba_cache
+from hydro_plants.pressure_coupling_drive.params import INDEX, SPEC, VECTOR_FIELDS
+
+# parameter indices (module-level ints: numba compiles them as constants)
+DMAX, CS = INDEX['max_displacement'], INDEX['leakage']
+T0, CV, CF = INDEX['loss_torque'], INDEX['loss_viscous'], INDEX['loss_torque_ratio']
+TAU, KSV = INDEX['dcm_time_constant'], INDEX['dcm_gain']
+BP, BN, MDZ = INDEX['deadzone_positive'], INDEX['deadzone_negative'], INDEX['deadzone_slope']
+UMAX = INDEX['command_range']
+J = INDEX['inertia']
+TC, TS, ASTR = INDEX['coulomb'], INDEX['static_friction'], INDEX['stribeck_speed']
+CVISC, WEPS = INDEX['viscous'], INDEX['smoothing_speed']
+V0, P0, NPOLY = INDEX['gas_volume'], INDEX['precharge'], INDEX['polytropic_exponent']
+KLINE = INDEX['line_stiffness']
+PRELIEF, KRELIEF = INDEX['relief_pressure'], INDEX['relief_conductance']
+PR = INDEX['low_pressure']
+Q1, POFF, PON = INDEX['pump_flow'], INDEX['pump_off_pressure'], INDEX['pump_on_pressure']
+N_PARAMS = len(VECTOR_FIELDS)
+LAYOUT_KEY = SPEC.layout_key
+
+# state layout
+THETA, W, BETA, VGAS, PUMP = 0, 1, 2, 3, 4
+E_PUMP, E_DRAWN, E_RECOVERED, E_RELIEF = 5, 6, 7, 8
+N_STATES = 9
+# input layout
+IN_U, IN_PUMP, IN_BRAKE, IN_TAU = 0, 1, 2, 3
+N_INPUTS = 4
+PUMP_AUTO = -1.0            # pump input: the hysteresis decides (0.0 off, 1.0 on)
+# output layout (output_vector)
+OUT_SPEED, OUT_ANGLE, OUT_TA, OUT_TI, OUT_PS, OUT_PR = 0, 1, 2, 3, 4, 5
+OUT_Q1, OUT_Q2, OUT_QR, OUT_PUMP, OUT_BETA, OUT_EACC = 6, 7, 8, 9, 10, 11
+OUT_E_PUMP, OUT_E_DRAWN, OUT_E_RECOVERED, OUT_E_RELIEF = 12, 13, 14, 15
+N_OUTPUTS = 16
+
+
+@njit(cache=True)
+def deadzone(u, p):
+    """w_dz of eq. (14) (Ahn et al. 2011): m (u - bp) for u >= bp, m (u - bn) for u <= bn,
+    0 between (V)."""
+    if u >= p[BP]:
+        return p[MDZ] * (u - p[BP])
+    if u <= p[BN]:
+        return p[MDZ] * (u - p[BN])
+    return 0.0
+
+
+@njit(cache=True)
+def smooth_sign(w, p):
+    """sgn(w) of eqs. (6), (10), (11) as tanh(w / w_eps): continuous, so RK4 needs no event
+    at w = 0 (the torques it multiplies vanish linearly through zero speed)."""
+    return math.tanh(w / p[WEPS])
+
+
+@njit(cache=True)
+def hp_pressure(v, p):
+    """ps (Pa) of the HP line at gas volume ``v``: the polytropic gas of eq. (8),
+    p0 (V0 / v)^n, while v <= V0; past V0 (accumulator empty) p0 - K (v - V0), floored at pr."""
+    if v <= p[V0]:
+        return p[P0] * (p[V0] / v) ** p[NPOLY]
+    ps = p[P0] - p[KLINE] * (v - p[V0])
+    return ps if ps > p[PR] else p[PR]
+
+
+@njit(cache=True)
+def max_gas_volume(p):
+    """The gas volume at which hp_pressure reaches pr (the projection's upper bound), m^3."""
+    return p[V0] + (p[P0] - p[PR]) / p[KLINE]
+
+
+@njit(cache=True)
+def stored_energy(v, p):
+    """Energy stored in the HP accumulator relative to the precharge state (J): the work done
+    on the gas, -int p dV from V0 to v, = (p v - p0 V0) / (n - 1) for the polytropic gas of
+    eq. (8) (p0 V0 ln(V0 / v) for n = 1); past V0 the line branch, -(p0 x - K x^2 / 2),
+    x = v - V0."""
+    n = p[NPOLY]
+    if v <= p[V0]:
+        if abs(n - 1.0) < 1e-12:
+            return p[P0] * p[V0] * math.log(p[V0] / v)
+        return (hp_pressure(v, p) * v - p[P0] * p[V0]) / (n - 1.0)
+    x = v - p[V0]
+    return -(p[P0] * x - 0.5 * p[KLINE] * x * x)
+
+
+@njit(cache=True)
+def ideal_torque(beta, ps, p):
+    """Ti of eq. (2): beta Dmax (ps - pr), N m."""
+    return beta * p[DMAX] * (ps - p[PR])
+
+
+@njit(cache=True)
+def loss_torque(w, ti, p):
+    """Tloss = T0 + Cv |w| + Cf |Ti| (>= 0), the torque loss of eqs. (4), (6), N m."""
+    return p[T0] + p[CV] * abs(w) + p[CF] * abs(ti)
+
+
+@njit(cache=True)
+def shaft_torque(w, beta, ps, p):
+    """Ta of eqs. (4), (6): Ti - Tloss sgn(w), the torque PM2 puts on the flywheel shaft (the
+    torque sensor's reading), N m. Motoring (Ti w > 0): Ta = Ti - Tloss; pumping (Ti w < 0):
+    |Ta| = |Ti| + Tloss."""
+    ti = ideal_torque(beta, ps, p)
+    return ti - loss_torque(w, ti, p) * smooth_sign(w, p)
+
+
+@njit(cache=True)
+def secondary_flow(w, beta, ps, p):
+    """q2 of eq. (9): the flow PM2 takes out of the HP line, Qi + Qloss of eqs. (1), (3), (5)
+    (Qi = beta Dmax w, Qloss = Cs dp always from HP), m^3/s; negative when pumping back."""
+    return beta * p[DMAX] * w + p[CS] * (ps - p[PR])
+
+
+@njit(cache=True)
+def relief_flow(ps, p):
+    """Flow spilled by the 200 bar relief valve, Kr max(ps - p_relief, 0), m^3/s."""
+    d = ps - p[PRELIEF]
+    return p[KRELIEF] * d if d > 0.0 else 0.0
+
+
+@njit(cache=True)
+def friction_torque(w, p):
+    """Tfr of eq. (10): [Tc + (Ts - Tc) exp(-|w|/a)] sgn(w) + C w, with the smooth signum."""
+    level = p[TC] + (p[TS] - p[TC]) * math.exp(-abs(w) / p[ASTR])
+    return level * smooth_sign(w, p) + p[CVISC] * w
+
+
+@njit(cache=True)
+def rhs(s, wdz, pump_on, brake, tau_ext, p, out):
+    """Time derivative of state ``s`` into ``out``: eqs. (1)-(11) with the pump state
+    ``pump_on`` (0/1), the dead-zone output ``wdz`` (V), brake torque ``brake`` (N m, >= 0)
+    and external torque ``tau_ext`` (N m along +w) held."""
+    w = s[W]
+    beta = s[BETA]
+    ps = hp_pressure(s[VGAS], p)
+    ta = shaft_torque(w, beta, ps, p)
+    tex = brake * smooth_sign(w, p) - tau_ext
+    q1 = pump_on * p[Q1]
+    q2 = secondary_flow(w, beta, ps, p)
+    qr = relief_flow(ps, p)
+    out[THETA] = w
+    out[W] = (ta - friction_torque(w, p) - tex) / p[J]                     # eq. (11)
+    rate = (p[KSV] / p[DMAX] * wdz - beta) / p[TAU]                        # eq. (7)
+    if (beta >= 1.0 and rate > 0.0) or (beta <= -1.0 and rate < 0.0):
+        rate = 0.0
+    out[BETA] = rate
+    out[VGAS] = -(q1 - q2 - qr)                                            # eq. (9)
+    out[PUMP] = 0.0
+    out[E_PUMP] = ps * q1
+    out[E_DRAWN] = ps * q2 if q2 > 0.0 else 0.0
+    out[E_RECOVERED] = -ps * q2 if q2 < 0.0 else 0.0
+    out[E_RELIEF] = ps * qr
+
+
+@njit(cache=True)
+def _hysteresis(s, p):
+    """The on/off rule of P1 (Sect. 4.2): a running pump stops when ps reaches the off
+    pressure, a stopped one starts when ps falls to the on pressure."""
+    ps = hp_pressure(s[VGAS], p)
+    if s[PUMP] > 0.5:
+        if ps >= p[POFF]:
+            s[PUMP] = 0.0
+    elif ps <= p[PON]:
+        s[PUMP] = 1.0
+
+
+@njit(cache=True)
+def _project(s, p):
+    """|beta| <= 1 (eq. (7)'s limit) and pr <= ps (the gas volume's bound)."""
+    if s[BETA] > 1.0:
+        s[BETA] = 1.0
+    elif s[BETA] < -1.0:
+        s[BETA] = -1.0
+    vmax = max_gas_volume(p)
+    if s[VGAS] > vmax:
+        s[VGAS] = vmax
+
+
+@njit(cache=True)
+def clean_inputs(inp, p):
+    """(u, pump, brake, tau_ext) made safe: a non-finite value becomes the neutral one
+    (u = 0 V, pump automatic, no brake, no torque); u is clipped to the command range, the
+    brake to >= 0; the pump command reads < 0 automatic, [0, 0.5) off, >= 0.5 on."""
+    u = inp[IN_U]
+    if not math.isfinite(u):
+        u = 0.0
+    umax = p[UMAX]
+    if u > umax:
+        u = umax
+    elif u < -umax:
+        u = -umax
+    pump = inp[IN_PUMP]
+    if not math.isfinite(pump) or pump < 0.0:
+        pump = PUMP_AUTO
+    elif pump < 0.5:
+        pump = 0.0
+    else:
+        pump = 1.0
+    brake = inp[IN_BRAKE]
+    if not math.isfinite(brake) or brake < 0.0:
+        brake = 0.0
+    tau = inp[IN_TAU]
+    if not math.isfinite(tau):
+        tau = 0.0
+    return u, pump, brake, tau
+
+
+@njit(cache=True)
+def rk4_period(s, inp, p, dt, nsub):
+    """Advance state ``s`` in place over one control period dt with nsub RK4 substeps, inputs
+    ``inp`` = [u, pump, brake, tau_ext] held (zero-order hold, :func:`clean_inputs`). The pump
+    state is a latch: set by an override at the start of the period, else updated by the
+    hysteresis at the start and after every substep (so it switches within one substep of
+    the threshold crossing); constant within a substep."""
+    u, pump, brake, tau = clean_inputs(inp, p)
+    wdz = deadzone(u, p)
+    h = dt / nsub
+    k1 = np.empty(N_STATES)
+    k2 = np.empty(N_STATES)
+    k3 = np.empty(N_STATES)
+    k4 = np.empty(N_STATES)
+    tmp = np.empty(N_STATES)
+    auto = pump < 0.0
+    if auto:
+        _hysteresis(s, p)
+    else:
+        s[PUMP] = pump
+    for _ in range(nsub):
+        on = s[PUMP]
+        rhs(s, wdz, on, brake, tau, p, k1)
+        for i in range(N_STATES):
+            tmp[i] = s[i] + 0.5 * h * k1[i]
+        rhs(tmp, wdz, on, brake, tau, p, k2)
+        for i in range(N_STATES):
+            tmp[i] = s[i] + 0.5 * h * k2[i]
+        rhs(tmp, wdz, on, brake, tau, p, k3)
+        for i in range(N_STATES):
+            tmp[i] = s[i] + h * k3[i]
+        rhs(tmp, wdz, on, brake, tau, p, k4)
+        for i in range(N_STATES):
+            s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        _project(s, p)
+        if auto:
+            _hysteresis(s, p)
+
+
+@njit(cache=True)
+def step_batch(states, inputs, params, dt, nsub):
+    """One control period for a batch: states (B, N_STATES) in place, inputs (B, N_INPUTS),
+    params (B, N_PARAMS)."""
+    for b in range(states.shape[0]):
+        rk4_period(states[b], inputs[b], params[b], dt, nsub)
+
+
+@njit(cache=True)
+def simulate_inputs(x0, inputs, params, dt, nsub):
+    """B trajectories over N periods: x0 (B, N_STATES), inputs (B, N, N_INPUTS), params
+    (B, N_PARAMS) -> states (B, N + 1, N_STATES), states[:, k] at the start of period k."""
+    nb = x0.shape[0]
+    n = inputs.shape[1]
+    out = np.empty((nb, n + 1, N_STATES))
+    for b in range(nb):
+        s = x0[b].copy()
+        out[b, 0] = s
+        for k in range(n):
+            rk4_period(s, inputs[b, k], params[b], dt, nsub)
+            out[b, k + 1] = s
+    return out
+
+
+@njit(cache=True)
+def simulate_batch(x0, u, brake, params, dt, nsub):
+    """:func:`simulate_inputs` with the signature of the identification's window simulator:
+    u (B, N) DCM voltages, brake (B, N) brake torques (N m), the pump automatic and no
+    external torque."""
+    nb, n = u.shape
+    inputs = np.zeros((nb, n, N_INPUTS))
+    for b in range(nb):
+        for k in range(n):
+            inputs[b, k, IN_U] = u[b, k]
+            inputs[b, k, IN_PUMP] = PUMP_AUTO
+            inputs[b, k, IN_BRAKE] = brake[b, k]
+    return simulate_inputs(x0, inputs, params, dt, nsub)
+
+
+@njit(cache=True)
+def output_vector(s, p, out):
+    """The outputs of state ``s`` into ``out`` (N_OUTPUTS): speed, angle, Ta, Ti, ps, pr, q1,
+    q2, relief flow, pump state, beta, stored energy, the four energy integrals."""
+    ps = hp_pressure(s[VGAS], p)
+    out[OUT_SPEED] = s[W]
+    out[OUT_ANGLE] = s[THETA]
+    out[OUT_TA] = shaft_torque(s[W], s[BETA], ps, p)
+    out[OUT_TI] = ideal_torque(s[BETA], ps, p)
+    out[OUT_PS] = ps
+    out[OUT_PR] = p[PR]
+    out[OUT_Q1] = s[PUMP] * p[Q1]
+    out[OUT_Q2] = secondary_flow(s[W], s[BETA], ps, p)
+    out[OUT_QR] = relief_flow(ps, p)
+    out[OUT_PUMP] = s[PUMP]
+    out[OUT_BETA] = s[BETA]
+    out[OUT_EACC] = stored_energy(s[VGAS], p)
+    out[OUT_E_PUMP] = s[E_PUMP]
+    out[OUT_E_DRAWN] = s[E_DRAWN]
+    out[OUT_E_RECOVERED] = s[E_RECOVERED]
+    out[OUT_E_RELIEF] = s[E_RELIEF]
+
+
+@njit(cache=True)
+def outputs_batch(states, params):
+    """Outputs of states (B, N, N_STATES) with params (B, N_PARAMS) -> (B, N, N_OUTPUTS)."""
+    nb, n = states.shape[0], states.shape[1]
+    out = np.empty((nb, n, N_OUTPUTS))
+    for b in range(nb):
+        for i in range(n):
+            output_vector(states[b, i], params[b], out[b, i])
+    return out
+
+
+@njit(cache=True)
+def gas_volume_at(ps, p):
+    """The gas volume (m^3) at HP pressure ``ps`` (the inverse of :func:`hp_pressure`)."""
+    if ps >= p[P0]:
+        return p[V0] * (p[P0] / ps) ** (1.0 / p[NPOLY])
+    return p[V0] + (p[P0] - ps) / p[KLINE]
+
+
+@njit(cache=True)
+def _layout_key():
+    """:data:`LAYOUT_KEY` as compiled (hydro_plants.paramspec.refresh_stale_numba_cache)."""
+    return LAYOUT_KEY
+
+
+refresh_stale_numba_cache(globals(), _layout_key, LAYOUT_KEY)
