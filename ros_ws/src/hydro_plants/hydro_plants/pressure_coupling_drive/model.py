@@ -35,10 +35,13 @@ PUMP_COMMANDS = (PUMP_AUTO, 0.0, 1.0)
 
 
 def _series(value, batch: int, n: int, name: str) -> np.ndarray:
-    """``value`` broadcast to (batch, n) float64, refused when not finite."""
+    """``value`` broadcast to (batch, n) float64, refused when not finite; with n = 1 a
+    (batch,) value gives one value per batch member."""
     a = np.asarray(value, dtype=np.float64)
     if not np.all(np.isfinite(a)):
         raise ValueError(f'{name}: not finite ({value!r})')
+    if n == 1 and a.ndim == 1 and a.shape[0] == batch:
+        a = a[:, None]
     try:
         return np.ascontiguousarray(np.broadcast_to(a, (batch, n)))
     except ValueError:

@@ -158,8 +158,8 @@ _FILE_ENTRIES = (
     Parameter('initial_pump_on', 'initial.pump_on', '1', 0, between(0, 1),
               'P1 running at reset (1) or not (0) [A]', vector=False, integer=True),
     Parameter('substeps', 'simulation.substeps', '1', 8, between(1, 1000),
-              'RK4 substeps per control period (0.25 ms at 500 Hz; '
-              'docs/models/pressure_coupling_drive.md, numerics)', vector=False,
+              'RK4 substeps per control period [A: 0.25 ms at 500 Hz, chosen from the '
+              'stiffest rate, the smoothed torques at rest]', vector=False,
               integer=True),
 )
 SPEC = ParameterSpec(
