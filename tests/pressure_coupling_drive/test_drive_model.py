@@ -441,3 +441,14 @@ def test_sensors_read_through_a_12_bit_converter(params):
     noisy = [DriveSensors(params, seed=s).measure(x[0], m.vector[0])['hp_pressure']
              for s in range(200)]
     assert np.std(noisy) == pytest.approx(0.2 * BAR, rel=0.25)
+
+
+def test_step_one_is_step_for_one_member(params):
+    a, b = PressureCouplingDrive(params), PressureCouplingDrive(params)
+    a.reset(hp_pressure=126 * BAR)
+    b.reset(hp_pressure=126 * BAR)
+    for j in range(300):
+        u = 3.0 if j < 150 else -12.0
+        a.step(u, pump=PUMP_AUTO, brake=5.0)
+        b.step_one(u, PUMP_AUTO, 5.0)
+    assert np.array_equal(a.states, b.states) and a.time == b.time

@@ -77,6 +77,7 @@ class PressureCouplingDrive:
         self.control_period = float(control_period)
         self.states = np.zeros((self.batch, k.N_STATES))
         self.time = 0.0
+        self._one = np.zeros(k.N_INPUTS)        # step_one's input buffer
 
     @property
     def batch(self) -> int:
@@ -151,7 +152,17 @@ class PressureCouplingDrive:
                  tau_ext: float = 0.0, dt: float | None = None) -> None:
         """:meth:`step` for batch member 0 with plain floats (a plant node's hot path); the
         same checks. ``dt``: integrate this time instead of one period (same substep size)."""
-        inp = self.inputs(u, pump, brake, tau_ext)[0, 0]
+        inp = self._one
+        for name, v in (('u', u), ('pump', pump), ('brake', brake), ('tau_ext', tau_ext)):
+            if not math.isfinite(v):
+                raise ValueError(f'{name}: not finite ({v!r})')
+        if pump not in PUMP_COMMANDS:
+            raise ValueError(f'pump: commands are {PUMP_AUTO} (automatic), 0 (off), 1 (on)')
+        if brake < 0.0:
+            raise ValueError('brake: the brake torque is a magnitude (>= 0 N m)')
+        umax = self.vector[0, k.UMAX]
+        inp[k.IN_U] = -umax if u < -umax else (umax if u > umax else u)
+        inp[k.IN_PUMP], inp[k.IN_BRAKE], inp[k.IN_TAU] = pump, brake, tau_ext
         if dt is None or dt == self.control_period:
             k.rk4_period(self.states[0], inp, self.vector[0], self.control_period,
                          self.substeps)
