@@ -336,7 +336,7 @@ def test_default_substeps_are_near_a_fine_reference(params):
     brake and two pump switches: speed within 1e-3 rad/s, torque within 0.005 N m, ps within
     0.01 bar (the pump switches at the end of the substep that crosses the threshold: first
     order in h, measured 0.0036 bar); the stiffest rate (the smoothed torques at rest,
-    1.2e3 1/s with 20 N m of brake) times h is well inside RK4's stability bound 2.78."""
+    1.15e3 1/s with 20 N m of brake) times h is well inside RK4's stability bound 2.78."""
     m, out = manoeuvre(params, params.substeps)
     _, ref = manoeuvre(params, 128)
     o, r = m.outputs(out), m.outputs(ref)

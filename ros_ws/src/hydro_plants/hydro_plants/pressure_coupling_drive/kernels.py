@@ -80,7 +80,7 @@ N_OUTPUTS = 16
 
 @njit(cache=True)
 def deadzone(u, p):
-    """w_dz of eq. (14) (Ahn et al. 2011): m (u - bp) for u >= bp, m (u - bn) for u <= bn,
+    """w_dz of Ahn et al. 2011, eq. (14): m (u - bp) for u >= bp, m (u - bn) for u <= bn,
     0 between (V)."""
     if u >= p[BP]:
         return p[MDZ] * (u - p[BP])
@@ -91,14 +91,14 @@ def deadzone(u, p):
 
 @njit(cache=True)
 def smooth_sign(w, p):
-    """sgn(w) of eqs. (6), (10), (11) as tanh(w / w_eps): continuous, so RK4 needs no event
-    at w = 0 (the torques it multiplies vanish linearly through zero speed)."""
+    """sgn(w) of Ahn et al. 2011, eqs. (6), (10), (11), as tanh(w / w_eps): continuous, so RK4
+    needs no event at w = 0 (the torques it multiplies vanish linearly through zero speed)."""
     return math.tanh(w / p[WEPS])
 
 
 @njit(cache=True)
 def hp_pressure(v, p):
-    """ps (Pa) of the HP line at gas volume ``v``: the polytropic gas of eq. (8),
+    """ps (Pa) of the HP line at gas volume ``v``: the polytropic gas of Ahn et al. 2011, eq. (8),
     p0 (V0 / v)^n, while v <= V0; past V0 (accumulator empty) p0 - K (v - V0), floored at pr."""
     if v <= p[V0]:
         return p[P0] * (p[V0] / v) ** p[NPOLY]
@@ -114,9 +114,9 @@ def max_gas_volume(p):
 
 @njit(cache=True)
 def stored_energy(v, p):
-    """Energy stored in the HP accumulator relative to the precharge state (J): the work done
-    on the gas, -int p dV from V0 to v, = (p v - p0 V0) / (n - 1) for the polytropic gas of
-    eq. (8) (p0 V0 ln(V0 / v) for n = 1); past V0 the line branch, -(p0 x - K x^2 / 2),
+    """Energy stored in the HP accumulator relative to the precharge state (J): the work done on
+    the gas, -int p dV from V0 to v, = (p v - p0 V0) / (n - 1) for the polytropic gas of Ahn et al.
+    2011, eq. (8) (p0 V0 ln(V0 / v) for n = 1); past V0 the line branch, -(p0 x - K x^2 / 2),
     x = v - V0."""
     n = p[NPOLY]
     if v <= p[V0]:
@@ -129,50 +129,54 @@ def stored_energy(v, p):
 
 @njit(cache=True)
 def ideal_torque(beta, ps, p):
-    """Ti of eq. (2): beta Dmax (ps - pr), N m."""
+    """Ti of Ahn et al. 2011, eq. (2): beta Dmax (ps - pr), N m."""
     return beta * p[DMAX] * (ps - p[PR])
 
 
 @njit(cache=True)
 def loss_torque(w, ti, p):
-    """Tloss = T0 + Cv |w| + Cf |Ti| (>= 0), the torque loss of eqs. (4), (6), N m."""
+    """Tloss = T0 + Cv |w| + Cf |Ti| (>= 0), the torque loss of Ahn et al. 2011,
+    eqs. (4), (6), N m."""
     return p[T0] + p[CV] * abs(w) + p[CF] * abs(ti)
 
 
 @njit(cache=True)
 def shaft_torque(w, beta, ps, p):
-    """Ta of eqs. (4), (6): Ti - Tloss sgn(w), the torque PM2 puts on the flywheel shaft (the
-    torque sensor's reading), N m. Motoring (Ti w > 0): Ta = Ti - Tloss; pumping (Ti w < 0):
-    |Ta| = |Ti| + Tloss."""
+    """Ta of Ahn et al. 2011, eqs. (4), (6): Ti - Tloss sgn(w), the torque PM2 puts on the flywheel
+    shaft (the torque sensor's reading), N m. Motoring (Ti w > 0): Ta = Ti - Tloss; pumping (Ti w <
+    0): |Ta| = |Ti| + Tloss."""
     ti = ideal_torque(beta, ps, p)
     return ti - loss_torque(w, ti, p) * smooth_sign(w, p)
 
 
 @njit(cache=True)
 def secondary_flow(w, beta, ps, p):
-    """q2 of eq. (9): the flow PM2 takes out of the HP line, Qi + Qloss of eqs. (1), (3), (5)
-    (Qi = beta Dmax w, Qloss = Cs dp always from HP), m^3/s; negative when pumping back."""
+    """q2 of Ahn et al. 2011, eq. (9): the flow PM2 takes out of the HP line, Qi + Qloss of eqs.
+    (1), (3), (5) (Qi = beta Dmax w, Qloss = Cs dp always from HP), m^3/s; negative when pumping
+    back."""
     return beta * p[DMAX] * w + p[CS] * (ps - p[PR])
 
 
 @njit(cache=True)
 def relief_flow(ps, p):
-    """Flow spilled by the 200 bar relief valve, Kr max(ps - p_relief, 0), m^3/s."""
+    """Flow spilled by the 200 bar relief valve (Ahn et al. 2011, Sect. 4.1), Kr max(ps - p_relief,
+    0), m^3/s."""
     d = ps - p[PRELIEF]
     return p[KRELIEF] * d if d > 0.0 else 0.0
 
 
 @njit(cache=True)
 def friction_torque(w, p):
-    """Tfr of eq. (10): [Tc + (Ts - Tc) exp(-|w|/a)] sgn(w) + C w, with the smooth signum."""
+    """Tfr of Ahn et al. 2011, eq. (10): [Tc + (Ts - Tc) exp(-|w|/a)] sgn(w) + C w, with the smooth
+    signum."""
     level = p[TC] + (p[TS] - p[TC]) * math.exp(-abs(w) / p[ASTR])
     return level * smooth_sign(w, p) + p[CVISC] * w
 
 
 @njit(cache=True)
 def rhs(s, wdz, pump_on, brake, tau_ext, p, out):
-    """Time derivative of state ``s`` into ``out``: eqs. (1)-(11) with the pump state
-    ``pump_on`` (0/1), the dead-zone output ``wdz`` (V), brake torque ``brake`` (N m, >= 0)
+    """Time derivative of state ``s`` into ``out``: Ahn et al. 2011, eqs. (1)-(11) with the pump
+    state ``pump_on`` (0/1), the dead-zone output ``wdz`` (V), brake torque ``brake`` (N m, >= 0)
     and external torque ``tau_ext`` (N m along +w) held."""
     w = s[W]
     beta = s[BETA]
@@ -198,8 +202,8 @@ def rhs(s, wdz, pump_on, brake, tau_ext, p, out):
 
 @njit(cache=True)
 def _hysteresis(s, p):
-    """The on/off rule of P1 (Sect. 4.2): a running pump stops when ps reaches the off
-    pressure, a stopped one starts when ps falls to the on pressure."""
+    """The on/off rule of P1 (Ahn et al. 2011, Sect. 4.2): a running pump stops when ps reaches the
+    off pressure, a stopped one starts when ps falls to the on pressure."""
     ps = hp_pressure(s[VGAS], p)
     if s[PUMP] > 0.5:
         if ps >= p[POFF]:
