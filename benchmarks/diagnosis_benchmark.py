@@ -236,10 +236,12 @@ def cmd_speed(args) -> int:
         data['effects'] = {'valve_deadzone': {'width': 0.06}}
         true.write_text(yaml.safe_dump(data))
         print('benchmark: recording ...', file=sys.stderr, flush=True)
-        subprocess.run([sys.executable, str(ROOT / 'scenarios' / 'crane_tracking.py'),
-                        '--controller', 'excitation', '--duration', str(args.duration),
-                        '--plant-params', str(true), '--no-report', '--out', str(d / 'run')],
-                       check=True, stdout=subprocess.DEVNULL)
+        proc = subprocess.run([sys.executable, str(ROOT / 'scenarios' / 'crane_tracking.py'),
+                               '--controller', 'excitation', '--duration', str(args.duration),
+                               '--plant-params', str(true), '--no-report',
+                               '--out', str(d / 'run')], capture_output=True, text=True)
+        if proc.returncode:
+            sys.exit(f'benchmark: the recording failed:\n{proc.stderr[-3000:]}')
         base = d / 'baseline'
         subprocess.run(['git', '-C', str(ROOT), 'worktree', 'add', '--detach', str(base),
                         args.baseline], check=True, capture_output=True)
