@@ -46,14 +46,10 @@ def record():
     return uni, true
 
 
-# Known short-coming: with the nominal friction of eq. (6) 15 % or 25 % too HIGH, the joint
-# local fit of Fsf, Fcf and Cvf stalls (stick decisions flip under its finite differences)
-# well short of the truth, the single re-calibrations win one after the other and Fcf stays
-# off (39 N for 34 N); no effect is named, but the parameters are not all within 5 %.
-STALLS = {('friction', 1.15), ('friction', 1.25)}
-CASES = [pytest.param(g, f, marks=pytest.mark.xfail(
-    strict=True, reason='joint friction fit stalls from a nominal friction too high'))
-    if (g, f) in STALLS else (g, f) for g in sorted(GROUPS) for f in FACTORS]
+# With the nominal friction of eq. (6) too high, the joint least-squares fit of Fsf, Fcf and
+# Cvf stalls (stick decisions flip under its finite differences); the diagnosis's compass
+# search continues it (Diagnoser._unstall), so these cases are ordinary ones now.
+CASES = [(g, f) for g in sorted(GROUPS) for f in FACTORS]
 
 
 @pytest.mark.parametrize('group, factor', CASES)

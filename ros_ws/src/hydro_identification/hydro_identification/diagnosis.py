@@ -11,7 +11,8 @@ The workflow, on a recording and a nominal model:
    friction terms, the rigid-body constants; :meth:`hydro_plants.paramspec.ParameterSpec.
    recalibration_groups`). An effect that is exactly a change of base parameters (its
    ``same_as``) is represented by their re-calibration. Each candidate is fitted by output
-   error (a batched grid over its bounds, local least squares for the promising ones; a
+   error (a batched grid over its bounds, local least squares for the promising ones, a
+   group's checked and, where it stalled, continued by a batched compass search; a
    long record is screened on a spread subset of its windows, integrated with half the
    substeps where that leaves the nominal output unchanged, and only the leaders within
    reach of the first are fitted on all of them at the full substeps; the two leading
@@ -78,6 +79,9 @@ SCREEN_LOCAL = 4
 NEXT_ROUND = 12
 #: grid points along each size of a candidate
 GRID = 9
+#: the compass search of a stalled group (:meth:`Diagnoser._unstall`): first step and
+#: smallest step as fractions of each parameter's range, most iterations
+COMPASS_START, COMPASS_END, COMPASS_ITERATIONS = 0.05, 1e-3, 40
 #: the screening pass integrates with half the substeps where that changes the nominal
 #: model's output on the screening windows by less than this fraction of its residual (RMS,
 #: every signal); a candidate whose coarse simulation is not finite (an integration unstable
@@ -603,6 +607,49 @@ class Diagnoser:
         self._with_residual(c, x, r, view)
         return r
 
+    def _unstall(self, c: Candidate, scored: list[Candidate], view: _View,
+                 r: np.ndarray) -> np.ndarray:
+        """A group's local fit may stall where the model is not smooth in the group's
+        parameters (stick/slip decisions that flip under a finite difference): it is checked,
+        and where it stalled continued, by a batched compass search (each parameter moved up
+        and down by a step in one simulation; the step halved where no move lowers the SSR,
+        from 5 % to 0.1 % of each range), kept where it lowers the SSR. It starts from the
+        group's fit, and stops at once where no move of the first step lowers the SSR (a
+        minimum on that scale: the fit had not stalled); a group whose fit ends worse than one
+        of its members re-calibrated alone (a point of the group's own space) has stalled for
+        certain and is searched from that member's values. Returns the residual."""
+        singles = [m for m in scored if m.kind == 'recalibration' and len(m.fields) == 1
+                   and m.fields[0] in c.fields and m.values and m.ssr < c.ssr]
+        lo = np.array([b[0] for b in c.bounds], dtype=float)
+        hi = np.array([b[1] for b in c.bounds], dtype=float)
+        span = np.where(hi > lo, hi - lo, 0.0)
+        if singles:
+            best = min(singles, key=lambda m: m.ssr)
+            x = np.array(c.start, dtype=float)
+            x[c.fields.index(best.fields[0])] = best.values[0]
+            rx = self.residuals(c.fields, x[None, :], view)[0]
+        else:
+            x, rx = np.array(c.values, dtype=float), r
+        fx = float(rx @ rx)
+        step = COMPASS_START * span
+        for it in range(COMPASS_ITERATIONS):
+            if np.all(step < COMPASS_END * span + 1e-300):
+                break
+            pts = np.clip(np.vstack([x + np.diag(step), x - np.diag(step)]), lo, hi)
+            rr = self.residuals(c.fields, pts, view)
+            f = np.sum(rr * rr, axis=1)
+            j = int(np.argmin(f))
+            if f[j] < fx:
+                x, rx, fx = pts[j], rr[j], float(f[j])
+            elif it == 0 and not singles:
+                break       # a minimum at the largest step too: the local fit had not stalled
+            else:
+                step = step / 2.0
+        if fx < c.ssr:
+            self._with_residual(c, x, rx, view)
+            return self._newton_probe(c, view, start=np.array(c.values), r_start=rx)
+        return r
+
     def fit_candidate(self, c: Candidate, grid: int = GRID, view: _View | None = None,
                       max_nfev: int = 20) -> Candidate:
         """Fit ``c`` by output error on a view: a batched grid over its bounds, then local
@@ -748,6 +795,8 @@ class Diagnoser:
             # SSR): the evidence of a near-exact candidate rises steeply as its residual turns
             # white, so the leaders are compared at their optimum, not a few % short of it
             r1 = self._newton_probe(c, view, start=np.array(c.values), r_start=r1)
+            if not c.grid:
+                r1 = self._unstall(c, scored, view, r1)
             c.delta_bic = self.score(c, r0, r1, view)
             tell(i, c, 'local fit')
         return sorted(scored, key=lambda c: -c.delta_bic)
