@@ -189,6 +189,8 @@ def cmd_set(args) -> int:
         for group, members in model._groups().items():
             cases.append(('miscalibrated', {}, {m: model.param_value(nominal, m)
                                                   for m in members}, 1.0, 300))
+        if args.only:
+            cases = [c for c in cases if c[0].split()[0] in args.only]
         if args.quick:
             cases = cases[::args.quick]
         for cat, hidden, recal, noise, seed in cases:
@@ -288,6 +290,9 @@ def main(argv=None) -> int:
     s.add_argument('--noise', type=float, nargs='+', default=[1.0, 3.0],
                    help='transducer noise levels, multiples of the nominal (default 1 3)')
     s.add_argument('--quick', type=int, default=0, help='every n-th record only')
+    s.add_argument('--only', nargs='+', default=[], choices=['effect', 'two', 'null',
+                                                             'miscalibrated'],
+                   help='these categories only (default: all)')
     s.add_argument('--json', default='', help='write every record\'s result here')
     s.set_defaults(func=cmd_set)
     p = sub.add_parser('speed', help='wall time of a diagnosis beside a baseline revision')
