@@ -97,11 +97,13 @@ def crane_bag(path: Path, n: int = 100, *, position=None, pa=None, command=None,
 
 def test_default_map_of_the_crane():
     m = default_map('forestry_crane')
-    assert list(m.signals) == ['position', 'force', 'chamber_a_pressure', 'chamber_b_pressure',
-                               'supply_pressure', 'command', 'torque']
+    assert list(m.signals) == ['position', 'velocity', 'force', 'chamber_a_pressure',
+                               'chamber_b_pressure', 'supply_pressure', 'command', 'torque']
     got = {n: (s.topic, s.field) for n, s in m.signals.items()}
     assert got['position'] == ('/crane/joint_states', 'position[0]')
     assert got['force'] == ('/crane/joint_states', 'effort[0]')
+    assert got['velocity'] == ('/crane/joint_states', 'velocity[0]')
+    assert m.signals['velocity'].optional and m.signals['velocity'].unit == 'rad/s'
     assert got['chamber_a_pressure'] == ('/crane/pressure/chamber_a', 'fluid_pressure')
     assert got['supply_pressure'] == ('/crane/pressure/supply', 'fluid_pressure')
     assert got['command'] == ('/crane/command', 'position[0]')

@@ -425,15 +425,16 @@ def default_map(machine: Any) -> TopicMap:
     """The topic map of our own recordings of ``machine`` (an installed
     machine's id or a :class:`~hydro_msgs_py.interfaces.MachineInterface`).
 
-    Built from the interface: per joint ``position`` (``joint_states`` ``position[i]``) and
-    ``force`` (``effort[i]``, the actuator force; optional); per pressure ``<name>_pressure``
+    Built from the interface: per joint ``position`` (``joint_states`` ``position[i]``),
+    ``velocity`` (``velocity[i]``, a speed sensor's reading; optional: most machines publish
+    none) and ``force`` (``effort[i]``, the actuator force; optional); per pressure ``<name>_pressure``
     (``FluidPressure.fluid_pressure``, Pa; optional unless a control pressure); per command
     channel ``command`` (``/<ns>/command`` ``position[i]``, zero-order hold; with several
     channels ``position[<channel>]``, by the names the message carries, since several
     controllers may each command some of them); ``torque`` (``wrench.torque.z`` of each torque
     topic, optional) when the machine publishes it. With several joints, commands or torque
     frames the names get a ``_<joint>`` / ``_<channel>`` / ``_<frame>`` suffix. For the
-    crane: ``position, force, chamber_a_pressure, chamber_b_pressure, supply_pressure,
+    crane: ``position, velocity, force, chamber_a_pressure, chamber_b_pressure, supply_pressure,
     command, torque``.
     """
     from hydro_msgs_py.interfaces import MachineInterface, machine_interface
@@ -451,6 +452,10 @@ def default_map(machine: Any) -> TopicMap:
         unit = mi.joint_units[i] if i < len(mi.joint_units) else ''
         specs[f'position{sfx}'] = SignalSpec(f'position{sfx}', mi.joint_states,
                                              f'position[{i}]', resample='linear', unit=unit)
+        rate = {'rad': 'rad/s', 'm': 'm/s'}.get(unit, f'{unit}/s' if unit else '')
+        specs[f'velocity{sfx}'] = SignalSpec(f'velocity{sfx}', mi.joint_states,
+                                             f'velocity[{i}]', resample='linear',
+                                             optional=True, unit=rate)
         specs[f'force{sfx}'] = SignalSpec(f'force{sfx}', mi.joint_states, f'effort[{i}]',
                                           resample='linear', optional=True, unit='N')
     control = set(mi.control_pressures or mi.pressures)
