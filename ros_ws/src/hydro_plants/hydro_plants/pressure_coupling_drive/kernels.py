@@ -25,6 +25,16 @@ system", FPM 2011 (seed 003); equation numbers are the paper's:
 * flywheel, eq. (11): J w' = Ta - Tfr - Tex, with Tex = T_brake sgn(w) - tau_ext (the brake
   opposes the rotation; tau_ext is a signed external torque along +w).
 
+Effects catalogue (:mod:`hydro_plants.pressure_coupling_drive.effects`): every effect parameter
+is an entry of the flat vector, added to (or, relative, multiplying) the base entry it changes,
+so that at its neutral value the model is the nominal one bit for bit (x + 0.0 and x (1 + 0.0)
+are x): ``coulomb_friction``, ``stribeck_friction``, ``viscous_friction`` in
+:func:`friction_torque`; ``torque_loss`` in :func:`loss_torque`; ``volumetric_leakage`` in
+:func:`secondary_flow`; ``dcm_deadzone`` in :func:`deadzone`; ``accumulator_precharge`` in
+:func:`precharge`; ``brake_torque_offset`` in :func:`brake_torque`; ``dcm_delay`` through the
+command history of :func:`rk4_period_history` (the DCM voltage of each substep taken Td earlier,
+to the substep); ``sensor_bias`` acts on the readings only (``sensors.py``).
+
 Every sgn(w) of a torque that opposes the motion is the smooth tanh(w / w_eps), so the
 right-hand side is continuous and a fixed-step integrator needs no event handling: a braked
 or stalled flywheel creeps at |w| of the order of w_eps instead of sticking.
@@ -60,6 +70,16 @@ KLINE = INDEX['line_stiffness']
 PRELIEF, KRELIEF = INDEX['relief_pressure'], INDEX['relief_conductance']
 PR = INDEX['low_pressure']
 Q1, POFF, PON = INDEX['pump_flow'], INDEX['pump_off_pressure'], INDEX['pump_on_pressure']
+# effects catalogue (hydro_plants.pressure_coupling_drive.effects), neutral = nominal model
+E_COULOMB, E_STATIC = INDEX['coulomb_friction.torque'], INDEX['stribeck_friction.peak']
+E_VISCOUS = INDEX['viscous_friction.coefficient']
+E_DEADZONE, E_DELAY = INDEX['dcm_deadzone.width'], INDEX['dcm_delay.delay']
+E_LEAKAGE, E_T0 = INDEX['volumetric_leakage.coefficient'], INDEX['torque_loss.torque']
+E_BRAKE_OFFSET, E_BRAKE_GAIN = (INDEX['brake_torque_offset.offset'],
+                                INDEX['brake_torque_offset.gain'])
+E_BIAS_SPEED, E_BIAS_TORQUE = INDEX['sensor_bias.speed'], INDEX['sensor_bias.torque']
+E_BIAS_PRESSURE = INDEX['sensor_bias.pressure']
+E_PRECHARGE = INDEX['accumulator_precharge.change']
 N_PARAMS = len(VECTOR_FIELDS)
 LAYOUT_KEY = SPEC.layout_key
 
@@ -81,12 +101,32 @@ N_OUTPUTS = 16
 @njit(cache=True)
 def deadzone(u, p):
     """w_dz of Ahn et al. 2011, eq. (14): m (u - bp) for u >= bp, m (u - bn) for u <= bn,
-    0 between (V)."""
-    if u >= p[BP]:
-        return p[MDZ] * (u - p[BP])
-    if u <= p[BN]:
-        return p[MDZ] * (u - p[BN])
+    0 between (V); the ``dcm_deadzone`` effect widens both sides (bp + width, bn - width)."""
+    bp = p[BP] + p[E_DEADZONE]
+    bn = p[BN] - p[E_DEADZONE]
+    if u >= bp:
+        return p[MDZ] * (u - bp)
+    if u <= bn:
+        return p[MDZ] * (u - bn)
     return 0.0
+
+
+@njit(cache=True)
+def precharge(p):
+    """p0 of Ahn et al. 2011, eq. (8), with the ``accumulator_precharge`` effect's relative
+    change, Pa."""
+    return p[P0] * (1.0 + p[E_PRECHARGE])
+
+
+@njit(cache=True)
+def brake_torque(brake, p):
+    """The brake's torque magnitude for the command ``brake`` >= 0 (N m), eq. (11) of Ahn et al.
+    2011, with the ``brake_torque_offset`` effect: max(0, (1 + gain) brake + offset) while the
+    brake is commanded (brake > 0), 0 when it is not."""
+    if brake <= 0.0:
+        return 0.0
+    t = (1.0 + p[E_BRAKE_GAIN]) * brake + p[E_BRAKE_OFFSET]
+    return t if t > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -100,16 +140,17 @@ def smooth_sign(w, p):
 def hp_pressure(v, p):
     """ps (Pa) of the HP line at gas volume ``v``: the polytropic gas of Ahn et al. 2011, eq. (8),
     p0 (V0 / v)^n, while v <= V0; past V0 (accumulator empty) p0 - K (v - V0), floored at pr."""
+    p0 = precharge(p)
     if v <= p[V0]:
-        return p[P0] * (p[V0] / v) ** p[NPOLY]
-    ps = p[P0] - p[KLINE] * (v - p[V0])
+        return p0 * (p[V0] / v) ** p[NPOLY]
+    ps = p0 - p[KLINE] * (v - p[V0])
     return ps if ps > p[PR] else p[PR]
 
 
 @njit(cache=True)
 def max_gas_volume(p):
     """The gas volume at which hp_pressure reaches pr (the projection's upper bound), m^3."""
-    return p[V0] + (p[P0] - p[PR]) / p[KLINE]
+    return p[V0] + (precharge(p) - p[PR]) / p[KLINE]
 
 
 @njit(cache=True)
@@ -119,12 +160,13 @@ def stored_energy(v, p):
     2011, eq. (8) (p0 V0 ln(V0 / v) for n = 1); past V0 the line branch, -(p0 x - K x^2 / 2),
     x = v - V0."""
     n = p[NPOLY]
+    p0 = precharge(p)
     if v <= p[V0]:
         if abs(n - 1.0) < 1e-12:
-            return p[P0] * p[V0] * math.log(p[V0] / v)
-        return (hp_pressure(v, p) * v - p[P0] * p[V0]) / (n - 1.0)
+            return p0 * p[V0] * math.log(p[V0] / v)
+        return (hp_pressure(v, p) * v - p0 * p[V0]) / (n - 1.0)
     x = v - p[V0]
-    return -(p[P0] * x - 0.5 * p[KLINE] * x * x)
+    return -(p0 * x - 0.5 * p[KLINE] * x * x)
 
 
 @njit(cache=True)
@@ -137,7 +179,7 @@ def ideal_torque(beta, ps, p):
 def loss_torque(w, ti, p):
     """Tloss = T0 + Cv |w| + Cf |Ti| (>= 0), the torque loss of Ahn et al. 2011,
     eqs. (4), (6), N m."""
-    return p[T0] + p[CV] * abs(w) + p[CF] * abs(ti)
+    return (p[T0] + p[E_T0]) + p[CV] * abs(w) + p[CF] * abs(ti)
 
 
 @njit(cache=True)
@@ -154,7 +196,7 @@ def secondary_flow(w, beta, ps, p):
     """q2 of Ahn et al. 2011, eq. (9): the flow PM2 takes out of the HP line, Qi + Qloss of eqs.
     (1), (3), (5) (Qi = beta Dmax w, Qloss = Cs dp always from HP), m^3/s; negative when pumping
     back."""
-    return beta * p[DMAX] * w + p[CS] * (ps - p[PR])
+    return beta * p[DMAX] * w + (p[CS] + p[E_LEAKAGE]) * (ps - p[PR])
 
 
 @njit(cache=True)
@@ -169,29 +211,40 @@ def relief_flow(ps, p):
 def friction_torque(w, p):
     """Tfr of Ahn et al. 2011, eq. (10): [Tc + (Ts - Tc) exp(-|w|/a)] sgn(w) + C w, with the smooth
     signum."""
-    level = p[TC] + (p[TS] - p[TC]) * math.exp(-abs(w) / p[ASTR])
-    return level * smooth_sign(w, p) + p[CVISC] * w
+    tc = p[TC] + p[E_COULOMB]
+    ts = p[TS] + p[E_STATIC]
+    level = tc + (ts - tc) * math.exp(-abs(w) / p[ASTR])
+    return level * smooth_sign(w, p) + (p[CVISC] + p[E_VISCOUS]) * w
+
+
+@njit(cache=True)
+def dcm_rate(beta, wdz, p):
+    """beta' of Ahn et al. 2011, eq. (7), (Kb w_dz - beta) / tau, cut to 0 where it points out of
+    |beta| <= 1 at the stops; it depends on beta and w_dz only, so the DCM can be replayed
+    alone from a command history (:func:`replay_displacement`)."""
+    rate = (p[KSV] / p[DMAX] * wdz - beta) / p[TAU]
+    if (beta >= 1.0 and rate > 0.0) or (beta <= -1.0 and rate < 0.0):
+        rate = 0.0
+    return rate
 
 
 @njit(cache=True)
 def rhs(s, wdz, pump_on, brake, tau_ext, p, out):
     """Time derivative of state ``s`` into ``out``: Ahn et al. 2011, eqs. (1)-(11) with the pump
     state ``pump_on`` (0/1), the dead-zone output ``wdz`` (V), brake torque ``brake`` (N m, >= 0)
-    and external torque ``tau_ext`` (N m along +w) held."""
+    and external torque ``tau_ext`` (N m along +w) held; ``brake`` is the brake's torque
+    magnitude (:func:`brake_torque` of the command)."""
     w = s[W]
     beta = s[BETA]
     ps = hp_pressure(s[VGAS], p)
     ta = shaft_torque(w, beta, ps, p)
-    tex = brake * smooth_sign(w, p) - tau_ext
+    tex = brake * smooth_sign(w, p) - tau_ext                              # eq. (11)
     q1 = pump_on * p[Q1]
     q2 = secondary_flow(w, beta, ps, p)
     qr = relief_flow(ps, p)
     out[THETA] = w
     out[W] = (ta - friction_torque(w, p) - tex) / p[J]                     # eq. (11)
-    rate = (p[KSV] / p[DMAX] * wdz - beta) / p[TAU]                        # eq. (7)
-    if (beta >= 1.0 and rate > 0.0) or (beta <= -1.0 and rate < 0.0):
-        rate = 0.0
-    out[BETA] = rate
+    out[BETA] = dcm_rate(beta, wdz, p)                                     # eq. (7)
     out[VGAS] = -(q1 - q2 - qr)                                            # eq. (9)
     out[PUMP] = 0.0
     out[E_PUMP] = ps * q1
@@ -254,15 +307,11 @@ def clean_inputs(inp, p):
 
 
 @njit(cache=True)
-def rk4_period(s, inp, p, dt, nsub):
-    """Advance state ``s`` in place over one control period dt with nsub RK4 substeps, inputs
-    ``inp`` = [u, pump, brake, tau_ext] held (zero-order hold, :func:`clean_inputs`). The pump
-    state is a latch: set by an override at the start of the period, else updated by the
-    hysteresis at the start and after every substep (so it switches within one substep of
-    the threshold crossing); constant within a substep."""
-    u, pump, brake, tau = clean_inputs(inp, p)
-    wdz = deadzone(u, p)
-    h = dt / nsub
+def _integrate(s, wdz, pump, brake, tau, p, h, nsub):
+    """nsub RK4 substeps of length h of state ``s`` in place, substep i with the dead-zone
+    output wdz[i] (V), the cleaned pump command, the brake's torque magnitude ``brake`` and
+    ``tau`` held. The pump state is a latch: set by an override at the start, else updated by
+    the hysteresis at the start and after every substep; constant within a substep."""
     k1 = np.empty(N_STATES)
     k2 = np.empty(N_STATES)
     k3 = np.empty(N_STATES)
@@ -273,23 +322,178 @@ def rk4_period(s, inp, p, dt, nsub):
         _hysteresis(s, p)
     else:
         s[PUMP] = pump
-    for _ in range(nsub):
+    for j in range(nsub):
         on = s[PUMP]
-        rhs(s, wdz, on, brake, tau, p, k1)
+        wz = wdz[j]
+        rhs(s, wz, on, brake, tau, p, k1)
         for i in range(N_STATES):
             tmp[i] = s[i] + 0.5 * h * k1[i]
-        rhs(tmp, wdz, on, brake, tau, p, k2)
+        rhs(tmp, wz, on, brake, tau, p, k2)
         for i in range(N_STATES):
             tmp[i] = s[i] + 0.5 * h * k2[i]
-        rhs(tmp, wdz, on, brake, tau, p, k3)
+        rhs(tmp, wz, on, brake, tau, p, k3)
         for i in range(N_STATES):
             tmp[i] = s[i] + h * k3[i]
-        rhs(tmp, wdz, on, brake, tau, p, k4)
+        rhs(tmp, wz, on, brake, tau, p, k4)
         for i in range(N_STATES):
             s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         _project(s, p)
         if auto:
             _hysteresis(s, p)
+
+
+@njit(cache=True)
+def rk4_period(s, inp, p, dt, nsub):
+    """Advance state ``s`` in place over one control period dt with nsub RK4 substeps, inputs
+    ``inp`` = [u, pump, brake, tau_ext] held (zero-order hold, :func:`clean_inputs`). The pump
+    state is a latch: set by an override at the start of the period, else updated by the
+    hysteresis at the start and after every substep (so it switches within one substep of
+    the threshold crossing); constant within a substep. No command history: the ``dcm_delay``
+    effect needs :func:`rk4_period_history`."""
+    u, pump, brake, tau = clean_inputs(inp, p)
+    wdz = np.full(nsub, deadzone(u, p))
+    _integrate(s, wdz, pump, brake_torque(brake, p), tau, p, dt / nsub, nsub)
+
+
+@njit(cache=True)
+def delay_substeps(p, h):
+    """The ``dcm_delay`` dead time in substeps of length h (rounded, >= 0)."""
+    d = p[E_DELAY]
+    return int(math.floor(d / h + 0.5)) if d > 0.0 else 0
+
+
+@njit(cache=True)
+def delayed_command(uhist, kcur, j, nsub, dsub):
+    """The DCM voltage acting in substep j of period ``kcur`` of the command history
+    ``uhist`` (one cleaned voltage per period) delayed by ``dsub`` substeps; before the
+    history's first period its first command."""
+    m = kcur * nsub + j - dsub
+    k = m // nsub if m >= 0 else 0
+    return uhist[k]
+
+
+@njit(cache=True)
+def rk4_period_history(s, inp, p, dt, nsub, uhist, kcur):
+    """:func:`rk4_period` with the ``dcm_delay`` dead time: ``uhist`` holds the cleaned DCM
+    voltages of the periods (``uhist[kcur]`` this period's, the clipped u of ``inp``), and
+    substep j is driven by the voltage Td earlier (to the substep, :func:`delayed_command`).
+    With no delay it is :func:`rk4_period`."""
+    u, pump, brake, tau = clean_inputs(inp, p)
+    h = dt / nsub
+    dsub = delay_substeps(p, h)
+    wdz = np.empty(nsub)
+    for j in range(nsub):
+        wdz[j] = deadzone(u if dsub == 0 else delayed_command(uhist, kcur, j, nsub, dsub), p)
+    _integrate(s, wdz, pump, brake_torque(brake, p), tau, p, h, nsub)
+
+
+@njit(cache=True)
+def clean_command(u, p):
+    """The DCM voltage as :func:`clean_inputs` makes it (non-finite -> 0, clipped)."""
+    if not math.isfinite(u):
+        return 0.0
+    umax = p[UMAX]
+    return umax if u > umax else (-umax if u < -umax else u)
+
+
+@njit(cache=True)
+def push_command(ubuf, u, p, first):
+    """Shift the command history ``ubuf`` (CAP,) by one period and put the cleaned ``u`` last
+    (``first``: fill it, the first command held before the start)."""
+    c = clean_command(u, p)
+    n = ubuf.shape[0]
+    if first:
+        for i in range(n):
+            ubuf[i] = c
+        return
+    for i in range(n - 1):
+        ubuf[i] = ubuf[i + 1]
+    ubuf[n - 1] = c
+
+
+@njit(cache=True)
+def step_batch_history(states, inputs, params, dt, nsub, ubuf, first):
+    """:func:`step_batch` with the ``dcm_delay`` dead time: ``ubuf`` (B, CAP) the rows' command
+    histories (the model object keeps them), pushed with this period's voltage first."""
+    for b in range(states.shape[0]):
+        push_command(ubuf[b], inputs[b, IN_U], params[b], first)
+        rk4_period_history(states[b], inputs[b], params[b], dt, nsub, ubuf[b],
+                           ubuf.shape[1] - 1)
+
+
+@njit(cache=True)
+def replay_displacement(uhist, n, p, dt, nsub):
+    """beta after the first ``n`` periods of the command history ``uhist`` (cleaned voltages,
+    one a period), started at 0 with the first command held before: eq. (7) alone, with the
+    same RK4 substeps, dead-zone, ``dcm_delay`` and stop projection as the full model (the
+    DCM's rate depends on beta and the command only, so this is the full model's beta)."""
+    h = dt / nsub
+    dsub = delay_substeps(p, h)
+    beta = 0.0
+    for k in range(n):
+        for j in range(nsub):
+            wz = deadzone(delayed_command(uhist, k, j, nsub, dsub), p)
+            k1 = dcm_rate(beta, wz, p)
+            k2 = dcm_rate(beta + 0.5 * h * k1, wz, p)
+            k3 = dcm_rate(beta + 0.5 * h * k2, wz, p)
+            k4 = dcm_rate(beta + h * k3, wz, p)
+            beta += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            if beta > 1.0:
+                beta = 1.0
+            elif beta < -1.0:
+                beta = -1.0
+    return beta
+
+
+# window states of simulate_windows: the columns identification reads
+WIN_THETA, WIN_W, WIN_BETA, WIN_PS, WIN_PUMP, WIN_TA = 0, 1, 2, 3, 4, 5
+N_WIN = 6
+
+
+@njit(cache=True)
+def simulate_windows(x0, before, inputs, params, dt, nsub):
+    """Windows of a record for identification: x0 (B, N_WIN) the start of each window
+    [theta, w, -, ps, pump, -] (speed, HP pressure and the pump latch from the measurement),
+    ``before`` (B, H, N_INPUTS) the H periods of inputs before each window, ``inputs``
+    (B, N, N_INPUTS) the window's, params (B, N_PARAMS). The displacement beta at the start
+    is replayed from the commands before the window through each row's own DCM
+    (:func:`replay_displacement`), the gas volume is that of the measured ps with each row's
+    accumulator. Returns (B, N + 1, N_WIN): [theta, w, beta, ps, pump, Ta] (Ta the shaft
+    torque of eqs. (4), (6) with the row's parameters)."""
+    nb, nh, n = inputs.shape[0], before.shape[1], inputs.shape[1]
+    out = np.empty((nb, n + 1, N_WIN))
+    uhist = np.empty(nh + n)
+    s = np.zeros(N_STATES)
+    for b in range(nb):
+        p = params[b]
+        for k in range(nh):
+            uhist[k] = clean_command(before[b, k, IN_U], p)
+        for k in range(n):
+            uhist[nh + k] = clean_command(inputs[b, k, IN_U], p)
+        for i in range(N_STATES):
+            s[i] = 0.0
+        s[THETA] = x0[b, WIN_THETA]
+        s[W] = x0[b, WIN_W]
+        s[BETA] = replay_displacement(uhist, nh, p, dt, nsub)
+        ps0 = x0[b, WIN_PS]
+        s[VGAS] = gas_volume_at(ps0 if ps0 > p[PR] else p[PR], p)
+        s[PUMP] = 1.0 if x0[b, WIN_PUMP] > 0.5 else 0.0
+        _window_row(s, p, out[b, 0])
+        for k in range(n):
+            rk4_period_history(s, inputs[b, k], p, dt, nsub, uhist, nh + k)
+            _window_row(s, p, out[b, k + 1])
+    return out
+
+
+@njit(cache=True)
+def _window_row(s, p, row):
+    ps = hp_pressure(s[VGAS], p)
+    row[WIN_THETA] = s[THETA]
+    row[WIN_W] = s[W]
+    row[WIN_BETA] = s[BETA]
+    row[WIN_PS] = ps
+    row[WIN_PUMP] = s[PUMP]
+    row[WIN_TA] = shaft_torque(s[W], s[BETA], ps, p)
 
 
 @njit(cache=True)
@@ -303,15 +507,25 @@ def step_batch(states, inputs, params, dt, nsub):
 @njit(cache=True)
 def simulate_inputs(x0, inputs, params, dt, nsub):
     """B trajectories over N periods: x0 (B, N_STATES), inputs (B, N, N_INPUTS), params
-    (B, N_PARAMS) -> states (B, N + 1, N_STATES), states[:, k] at the start of period k."""
+    (B, N_PARAMS) -> states (B, N + 1, N_STATES), states[:, k] at the start of period k. The
+    ``dcm_delay`` dead time plays the series' own voltages (the first held before it)."""
     nb = x0.shape[0]
     n = inputs.shape[1]
     out = np.empty((nb, n + 1, N_STATES))
+    uhist = np.empty(n)
     for b in range(nb):
+        p = params[b]
         s = x0[b].copy()
         out[b, 0] = s
+        delayed = p[E_DELAY] > 0.0
+        if delayed:
+            for k in range(n):
+                uhist[k] = clean_command(inputs[b, k, IN_U], p)
         for k in range(n):
-            rk4_period(s, inputs[b, k], params[b], dt, nsub)
+            if delayed:
+                rk4_period_history(s, inputs[b, k], p, dt, nsub, uhist, k)
+            else:
+                rk4_period(s, inputs[b, k], p, dt, nsub)
             out[b, k + 1] = s
     return out
 
@@ -368,9 +582,10 @@ def outputs_batch(states, params):
 @njit(cache=True)
 def gas_volume_at(ps, p):
     """The gas volume (m^3) at HP pressure ``ps`` (the inverse of :func:`hp_pressure`)."""
-    if ps >= p[P0]:
-        return p[V0] * (p[P0] / ps) ** (1.0 / p[NPOLY])
-    return p[V0] + (p[P0] - ps) / p[KLINE]
+    p0 = precharge(p)
+    if ps >= p0:
+        return p[V0] * (p0 / ps) ** (1.0 / p[NPOLY])
+    return p[V0] + (p0 - ps) / p[KLINE]
 
 
 @njit(cache=True)

@@ -12,6 +12,11 @@ external torque (N m along +w). Input checks at this boundary: a voltage beyond 
 range is clipped to it; a non-finite value of any input, a negative brake torque or a pump
 command other than -1, 0, 1 is refused with a ValueError before the state is touched. (The
 kernels themselves replace a non-finite input by the neutral one, as a last guard.)
+
+Effects (:mod:`hydro_plants.pressure_coupling_drive.effects`) are entries of the parameter
+vector; the ``dcm_delay`` dead time needs the commands of the past: :meth:`step` and
+:meth:`step_one` keep a history of the DCM voltages (the first command held before the first
+step after :meth:`reset`), :meth:`simulate` plays its own series.
 """
 from __future__ import annotations
 
@@ -22,6 +27,7 @@ import numpy as np
 
 from hydro_plants.paramfile import parameter_batch
 from hydro_plants.pressure_coupling_drive import kernels as k
+from hydro_plants.pressure_coupling_drive.effects import MAX_DELAY
 from hydro_plants.pressure_coupling_drive.params import INDEX, VECTOR_FIELDS, DriveParams
 
 STATE_NAMES = ('angle', 'speed', 'displacement_ratio', 'gas_volume', 'pump_on',
@@ -78,6 +84,12 @@ class PressureCouplingDrive:
         self.states = np.zeros((self.batch, k.N_STATES))
         self.time = 0.0
         self._one = np.zeros(k.N_INPUTS)        # step_one's input buffer
+        # the DCM command history of the dcm_delay effect (one voltage a period, newest
+        # last), used only when some member has a dead time
+        self._delayed = bool(np.any(self.vector[:, k.E_DELAY] > 0.0))
+        cap = int(math.ceil(MAX_DELAY / self.control_period)) + 2
+        self._ubuf = np.zeros((self.batch, cap))
+        self._first = True
 
     @property
     def batch(self) -> int:
@@ -117,6 +129,7 @@ class PressureCouplingDrive:
         """Put the model at :meth:`initial_state` (PM2 at zero displacement) and time 0."""
         self.states = self.initial_state(hp_pressure, speed, 0.0, pump_on)
         self.time = 0.0
+        self._first = True
         return self.states
 
     # --- integration ------------------------------------------------------------------
@@ -144,7 +157,12 @@ class PressureCouplingDrive:
         """Advance every batch member by one control period with the inputs held (see
         :meth:`inputs` for the checks)."""
         inp = np.ascontiguousarray(self.inputs(u, pump, brake, tau_ext)[:, 0])
-        k.step_batch(self.states, inp, self.vector, self.control_period, self.substeps)
+        if self._delayed:
+            k.step_batch_history(self.states, inp, self.vector, self.control_period,
+                                 self.substeps, self._ubuf, self._first)
+            self._first = False
+        else:
+            k.step_batch(self.states, inp, self.vector, self.control_period, self.substeps)
         self.time += self.control_period
         return self.states
 
@@ -163,14 +181,18 @@ class PressureCouplingDrive:
         umax = self.vector[0, k.UMAX]
         inp[k.IN_U] = -umax if u < -umax else (umax if u > umax else u)
         inp[k.IN_PUMP], inp[k.IN_BRAKE], inp[k.IN_TAU] = pump, brake, tau_ext
-        if dt is None or dt == self.control_period:
-            k.rk4_period(self.states[0], inp, self.vector[0], self.control_period,
-                         self.substeps)
-            self.time += self.control_period
-            return
-        nsub = max(1, int(math.ceil(self.substeps * dt / self.control_period)))
-        k.rk4_period(self.states[0], inp, self.vector[0], dt, nsub)
-        self.time += dt
+        period = self.control_period if dt is None else dt
+        nsub = self.substeps if period == self.control_period else max(
+            1, int(math.ceil(self.substeps * dt / self.control_period)))
+        if self._delayed:
+            ubuf = self._ubuf[0]
+            k.push_command(ubuf, inp[k.IN_U], self.vector[0], self._first)
+            self._first = False
+            k.rk4_period_history(self.states[0], inp, self.vector[0], period, nsub, ubuf,
+                                 ubuf.shape[0] - 1)
+        else:
+            k.rk4_period(self.states[0], inp, self.vector[0], period, nsub)
+        self.time += period
 
     def simulate(self, u, pump=PUMP_AUTO, brake=0.0, tau_ext=0.0, x0=None) -> np.ndarray:
         """Simulate from input series, one value per control period: ``u`` (N,) or (B, N)

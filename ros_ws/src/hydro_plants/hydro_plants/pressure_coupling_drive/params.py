@@ -31,9 +31,11 @@ from typing import Any
 
 import numpy as np
 
+from hydro_plants.effects import EffectsMixin
 from hydro_plants.paramfile import load_yaml
 from hydro_plants.paramspec import (ANY, NONNEGATIVE, POSITIVE, Bounds, Parameter,
-                                    ParameterSpec, between, raise_errors)
+                                    ParameterSpec, between, effect_entries, raise_errors)
+from hydro_plants.pressure_coupling_drive.effects import EFFECTS as _EFFECTS
 
 MACHINE = 'pressure_coupling_drive'
 PACKAGED_FILE = Path(__file__).with_name('pressure_coupling_drive.yaml')
@@ -55,37 +57,44 @@ _VECTOR_ENTRIES = (
     Parameter('leakage', 'secondary_unit.leakage', 'm^3/(s Pa)', 1.5e-12, NONNEGATIVE,
               'Cs of Qloss = Cs dp in eqs. (3), (5), always drawn from the HP line [A: '
               'eta_v ~ 0.95 near the nominal point; the paper measures the losses but gives '
-              'no numbers]', identifiable=True, group='losses'),
+              'no numbers]', search=(0.3, 3.0), identifiable=True, group='losses'),
     Parameter('loss_torque', 'secondary_unit.loss_torque', 'N m', 2.0, NONNEGATIVE,
-              'T0 of Tloss = T0 + Cv |w| + Cf |Ti| in eqs. (4), (6) [A]', identifiable=True,
-              group='losses'),
+              'T0 of Tloss = T0 + Cv |w| + Cf |Ti| in eqs. (4), (6) [A]', search=(0.5, 2.0),
+              identifiable=True, group='losses'),
     Parameter('loss_viscous', 'secondary_unit.loss_viscous', 'N m s/rad', 0.02, NONNEGATIVE,
-              'Cv of Tloss [A]', identifiable=True, group='losses'),
+              'Cv of Tloss [A]', search=(0.5, 2.0), identifiable=True,
+              group='losses'),
     Parameter('loss_torque_ratio', 'secondary_unit.loss_torque_ratio', '1', 0.03,
               between(0.0, 0.5),
               'Cf of Tloss, the load-proportional share [A: eta_hm ~ 0.9 near the nominal '
-              'point]', identifiable=True, group='losses'),
+              'point]', search=(0.5, 2.0), identifiable=True, group='losses'),
     # --- displacement control mechanism, eq. (7), and its input dead-zone, eq. (14) ---
     Parameter('dcm_time_constant', 'dcm.time_constant', 's', 0.3, POSITIVE,
               'tau of eq. (7), the DCM reduced to first order [S nominal model]',
-              identifiable=True, group='dcm'),
+              search=(0.5, 2.0), identifiable=True, group='dcm'),
     Parameter('dcm_gain', 'dcm.gain', 'm^3/(rad V)', DISPLACEMENT_55CC / 3.4, POSITIVE,
               'Ksv of eq. (7) = Dmax / 3.4 V (full stroke at 3.4 V) [A: the nominal model\'s '
-              '55e-6/3.4 with Dmax in m^3/rad]', identifiable=True, group='dcm'),
+              '55e-6/3.4 with Dmax in m^3/rad]', search=(0.7, 1.4), identifiable=True,
+              group='dcm'),
     Parameter('deadzone_positive', 'dcm.deadzone_positive', 'V', 0.3, NONNEGATIVE,
-              'bp of eq. (14) [A: the paper bounds it only]', identifiable=True, group='dcm'),
+              'bp of eq. (14) [A: the paper bounds it only]', search=(0.5, 2.0),
+              identifiable=True, group='dcm'),
     Parameter('deadzone_negative', 'dcm.deadzone_negative', 'V', -0.3,
               Bounds(hi=0.0),
-              'bn of eq. (14), bn <= 0 [A]', identifiable=True, group='dcm'),
+              'bn of eq. (14), bn <= 0 [A]', search=(0.5, 2.0), identifiable=True,
+              group='dcm'),
     Parameter('deadzone_slope', 'dcm.deadzone_slope', '1', 1.0, POSITIVE,
-              'm of eq. (14) [A]', identifiable=True, group='dcm'),
+              'm of eq. (14) [A]; eq. (7) holds it only in the product Ksv m with the DCM '
+              'gain, so a fit of both is rank-deficient (the output-error default fits Ksv)',
+              identifiable=True, group='dcm'),
     Parameter('command_range', 'dcm.command_range', 'V', 10.0, POSITIVE,
               '|u| of the D/A output; commands beyond are clipped [A: a +-10 V output]'),
     # --- flywheel, eqs. (10)-(11) ---
     Parameter('inertia', 'flywheel.inertia', 'kg m^2', 2.5, POSITIVE,
-              'J of eq. (11) [S]', identifiable=True),
+              'J of eq. (11) [S]', search=(0.7, 1.4), identifiable=True),
     Parameter('coulomb', 'flywheel.coulomb', 'N m', 1.0, NONNEGATIVE,
-              'Tc of eq. (10) [A]', identifiable=True, group='friction'),
+              'Tc of eq. (10) [A]', search=(0.5, 2.0), identifiable=True,
+              group='friction'),
     Parameter('static_friction', 'flywheel.static', 'N m', 1.5, NONNEGATIVE,
               'Ts of eq. (10), break-away level of the Stribeck curve [A]',
               identifiable=True, group='friction'),
@@ -93,14 +102,15 @@ _VECTOR_ENTRIES = (
               'a of eq. (10) [A: the paper\'s 0.001-0.01 "m/s" is a linear speed]',
               identifiable=True, group='friction'),
     Parameter('viscous', 'flywheel.viscous', 'N m s/rad', 0.05, NONNEGATIVE,
-              'C of eqs. (10), (12) [S nominal model]', identifiable=True, group='friction'),
+              'C of eqs. (10), (12) [S nominal model]', search=(0.5, 2.0),
+              identifiable=True, group='friction'),
     Parameter('smoothing_speed', 'flywheel.smoothing_speed', 'rad/s', 0.01, POSITIVE,
               'w_eps of the smooth signum tanh(w / w_eps) of every torque that opposes the '
               'motion (friction, losses, brake) [A: 0.1 rpm, a fifth of a]'),
     # --- HP accumulator, eqs. (8)-(9) ---
     Parameter('gas_volume', 'accumulator.gas_volume', 'm^3', 0.020, POSITIVE,
               'Vga0 of eq. (8), the gas volume at the precharge pressure: 20 L [S]',
-              identifiable=True, group='accumulator'),
+              search=(0.7, 1.4), identifiable=True, group='accumulator'),
     Parameter('precharge', 'accumulator.precharge', 'Pa', 120.0 * _BAR, POSITIVE,
               'pga0 of eq. (8): 120 bar [S]'),
     Parameter('polytropic_exponent', 'accumulator.polytropic_exponent', '1', 1.4,
@@ -162,22 +172,29 @@ _FILE_ENTRIES = (
               'stiffest rate, the smoothed torques at rest]', vector=False,
               integer=True),
 )
+# the effects catalogue's parameters follow the base entries (hydro_plants.effects): vector
+# field '<effect>.<parameter>', file path effects.<effect>.<parameter>, neutral by default
 SPEC = ParameterSpec(
-    _VECTOR_ENTRIES + _FILE_ENTRIES,
+    _VECTOR_ENTRIES + effect_entries(_EFFECTS) + _FILE_ENTRIES,
     layout=('model', 'secondary_unit', 'dcm', 'flywheel', 'accumulator', 'relief', 'lp_line',
-            'pump', 'sensors', 'initial', 'simulation'),
+            'pump', 'sensors', 'initial', 'simulation', 'effects'),
     other_keys=('model',))
 
 VECTOR_FIELDS = SPEC.fields
+EFFECT_FIELDS = SPEC.effect_fields
 INDEX = SPEC.index
 _D = SPEC.defaults
-_ATTRIBUTES = tuple(p.name for p in SPEC if p.path is not None)
+_ATTRIBUTES = tuple(p.name for p in SPEC if p.path is not None and p.effect is None)
+_NEUTRAL = {p.field: p.neutral for e in _EFFECTS for p in e.parameters}
 
 
 @dataclass
-class DriveParams:
+class DriveParams(EffectsMixin):
     """Physical parameters of the pressure-coupling drive (SI units, pressures gauge); units,
-    bounds and sources in :data:`SPEC`."""
+    bounds and sources in :data:`SPEC`; ``effects`` switches terms of the effects catalogue on
+    (:mod:`hydro_plants.pressure_coupling_drive.effects`)."""
+
+    EFFECTS_MACHINE = MACHINE
 
     max_displacement: float = _D['max_displacement']
     leakage: float = _D['leakage']
@@ -220,6 +237,8 @@ class DriveParams:
     initial_hp_pressure: float = _D['initial_hp_pressure']
     initial_pump_on: int = int(_D['initial_pump_on'])
     substeps: int = int(_D['substeps'])
+    # Effects switched on: {effect name: {parameter: value}} (hydro_plants.effects).
+    effects: dict[str, dict[str, float]] = dataclasses.field(default_factory=dict)
 
     # --- derived ----------------------------------------------------------------------
     @property
@@ -232,13 +251,26 @@ class DriveParams:
         """Kb = Ksv / Dmax of the normalised eq. (7), tau beta' + beta = Kb w_dz, 1/V."""
         return self.dcm_gain / self.max_displacement
 
-    def replace(self, **changes: Any) -> 'DriveParams':
-        """A copy with attributes changed (not validated: :meth:`from_dict` validates)."""
-        return dataclasses.replace(self, **changes)
+    def effect_values(self) -> dict[str, float]:
+        """field -> value of every effect parameter (neutral unless switched on), from this
+        machine's own catalogue."""
+        values = dict(_NEUTRAL)
+        for name, vals in self.effects.items():
+            for key, v in vals.items():
+                values[f'{name}.{key}'] = float(v)
+        return values
+
+    @property
+    def active_effects(self) -> dict[str, dict[str, float]]:
+        """The effects that are on (some size not neutral)."""
+        lib = {e.name: e for e in _EFFECTS}
+        return {n: {k: float(v) for k, v in vals.items()} for n, vals in self.effects.items()
+                if n in lib and lib[n].is_on(vals)}
 
     def vector(self) -> np.ndarray:
         """Flat float64 vector in :data:`VECTOR_FIELDS` order (kernel input)."""
         values = {'pump_flow': self.pump_flow}
+        values.update(self.effect_values())
         return np.array([values[n] if n in values else getattr(self, n)
                          for n in VECTOR_FIELDS], dtype=np.float64)
 
@@ -253,7 +285,7 @@ class DriveParams:
         values, spec_errors = SPEC.read(data, source)
         errors.extend(spec_errors)
         raise_errors(errors)
-        out = cls(**{n: values[n] for n in _ATTRIBUTES})
+        out = cls(effects=SPEC.effects(values), **{n: values[n] for n in _ATTRIBUTES})
         errors = out.problems(source)
         raise_errors(errors)
         return out
@@ -279,7 +311,9 @@ class DriveParams:
 
     def to_dict(self) -> dict[str, Any]:
         """The parameter-file form (what :meth:`from_dict` reads)."""
-        return SPEC.write({n: getattr(self, n) for n in _ATTRIBUTES}, {'model': MACHINE})
+        values: dict[str, Any] = {n: getattr(self, n) for n in _ATTRIBUTES}
+        values.update(SPEC.effect_values(self.active_effects))
+        return SPEC.write(values, {'model': MACHINE})
 
 
 def load_drive_params(path: str | Path | None = None) -> DriveParams:
@@ -289,5 +323,5 @@ def load_drive_params(path: str | Path | None = None) -> DriveParams:
     return DriveParams.from_dict(load_yaml(path), source=str(path))
 
 
-__all__ = ['DISPLACEMENT_55CC', 'DriveParams', 'INDEX', 'MACHINE', 'PACKAGED_FILE', 'RPM',
-           'SPEC', 'VECTOR_FIELDS', 'load_drive_params']
+__all__ = ['DISPLACEMENT_55CC', 'DriveParams', 'EFFECT_FIELDS', 'INDEX', 'MACHINE',
+           'PACKAGED_FILE', 'RPM', 'SPEC', 'VECTOR_FIELDS', 'load_drive_params']

@@ -80,3 +80,10 @@ initial:
 
 simulation:
   substeps: 8               # RK4 substeps per control period (0.25 ms at 500 Hz)
+
+# Effects of the catalogue (hydro_plants/pressure_coupling_drive/effects.py) are switched on
+# in an ``effects:`` section, e.g.
+#   effects:
+#     dcm_delay: {delay: 0.03}
+#     sensor_bias: {torque: 0.5}
+# none is on in the paper's model.

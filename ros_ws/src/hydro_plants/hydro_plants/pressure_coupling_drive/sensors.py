@@ -7,6 +7,11 @@ Each reading is the true value plus Gaussian white noise, clipped to the sensor'
 quantised to the A/D's steps over it (2^bits steps over the span; 0 bits = exact). The spans
 and noise levels are assumptions (the paper names the sensors, not their data). The
 flywheel angle is not measured on the bench (no encoder) and is not read here.
+
+The ``sensor_bias`` effect of the catalogue (:mod:`hydro_plants.pressure_coupling_drive.
+effects`) adds its zero offsets to the true speed, shaft torque and HP pressure before the
+noise and the A/D (read from the parameter vector ``p``; + 0.0 at neutral leaves the readings
+bit for bit).
 """
 from __future__ import annotations
 
@@ -49,12 +54,13 @@ class DriveSensors:
 
     def measure(self, state: np.ndarray, p: np.ndarray) -> dict[str, float]:
         """Readings of one state with kernel parameter vector ``p``: shaft speed (rad/s),
-        shaft torque Ta (N m), HP and LP pressures (Pa), PM2 flow q2 (m^3/s)."""
+        shaft torque Ta (N m), HP and LP pressures (Pa), PM2 flow q2 (m^3/s); the first three
+        with the ``sensor_bias`` offsets of ``p``."""
         out = np.empty(k.N_OUTPUTS)
         k.output_vector(np.ascontiguousarray(state, dtype=np.float64), p, out)
-        return {'speed': self.read('speed', out[k.OUT_SPEED]),
-                'torque': self.read('torque', out[k.OUT_TA]),
-                'hp_pressure': self.read('hp_pressure', out[k.OUT_PS]),
+        return {'speed': self.read('speed', out[k.OUT_SPEED] + p[k.E_BIAS_SPEED]),
+                'torque': self.read('torque', out[k.OUT_TA] + p[k.E_BIAS_TORQUE]),
+                'hp_pressure': self.read('hp_pressure', out[k.OUT_PS] + p[k.E_BIAS_PRESSURE]),
                 'lp_pressure': self.read('lp_pressure', out[k.OUT_PR]),
                 'flow': self.read('flow', out[k.OUT_Q2])}
 
