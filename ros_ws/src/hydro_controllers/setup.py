@@ -38,6 +38,14 @@ setup(
             'forestry_crane.smc2_sd = hydro_controllers.forestry_crane.families:SMC2_SD',
             'pneumatic_cylinder.smcl = hydro_controllers.pneumatic_cylinder.families:SMCL',
             'pneumatic_cylinder.smcn = hydro_controllers.pneumatic_cylinder.families:SMCN',
+            'pressure_coupling_drive.pid = hydro_controllers.pressure_coupling_drive.families:PID',
+            'pressure_coupling_drive.smc = hydro_controllers.pressure_coupling_drive.families:SMC',
+            'pressure_coupling_drive.afsmc = '
+            'hydro_controllers.pressure_coupling_drive.families:AFSMC',
+            'pressure_coupling_drive.bench = '
+            'hydro_controllers.pressure_coupling_drive.families:BENCH',
+            'pressure_coupling_drive.identification = '
+            'hydro_controllers.pressure_coupling_drive.families:IDENTIFICATION',
         ],
     },
 )
