@@ -17,7 +17,8 @@ a segment, which only steps the feedforward ``q_d'''`` of the law):
 (one entry per joint) for any trajectory, and :func:`reference` builds the
 :class:`~hydro_msgs_py.domain.Reference` the controllers read. :func:`make_trajectory` builds
 any of them from a dict (a parameter file or a scenario's spec), :func:`default_trajectory`
-gives each machine's default manoeuvre.
+gives each machine's default manoeuvre. A plug-in may add trajectory types of its own
+(:func:`plugin_trajectory_types`).
 """
 from __future__ import annotations
 
@@ -383,8 +384,9 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
     [-0.4, 5.0, 1.0]]}``, ``{'type': 'sine', 'offset': 0.2, 'amplitude': 0.1, 'frequency':
     0.25}``, ``{'type': 'minimum_jerk', 'start': 0, 'goal': 0.5, 'duration': 2}``,
     ``{'type': 'constant', 'position': 0.1}``, ``{'type': 'joints', 'joints': [spec, ...]}``,
-    ``{'type': 'trials', 'trials': 5, 'trajectory': spec}`` (:class:`Trials`).
-    Segments may also be dicts ``{'displacement', 'duration', 'dwell_after'}`` or, in seed
+    ``{'type': 'trials', 'trials': 5, 'trajectory': spec}`` (:class:`Trials`); and the types
+    plug-ins install (:func:`plugin_trajectory_types`). Segments may also be dicts
+    ``{'displacement', 'duration', 'dwell_after'}`` or, in seed
     001's form, ``{'acceleration', 'omega', 'dwell_after'}`` (A in m/s^2, omega in rad/s).
 
     Parameters
@@ -430,8 +432,11 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
             raise ValueError("trajectory 'joints': needs a non-empty list 'joints' of specs")
         return JointSet([make_trajectory(s) for s in joints])
     if kind not in _SPECS:
+        plugged = plugin_trajectory_types()
+        if isinstance(kind, str) and kind in plugged:
+            return _plugged_trajectory(kind, plugged[kind], spec)
         raise ValueError(f'unknown trajectory type {spec.get("type")!r}; known: '
-                         f'{", ".join(TRAJECTORY_TYPES)}')
+                         f'{", ".join(TRAJECTORY_TYPES + tuple(sorted(plugged)))}')
     cls, required, optional = _SPECS[kind]
     keys = set(spec) - {'type'}
     missing = [k for k in required if k not in keys]
@@ -460,6 +465,40 @@ def make_trajectory(spec: dict[str, Any]) -> Trajectory:
     if problems:
         raise ValueError(f'trajectory {kind!r}: ' + '; '.join(problems))
     return cls(**kwargs)
+
+
+GROUP_TRAJECTORY_TYPES = 'hydro.trajectory_types'
+
+
+def plugin_trajectory_types() -> dict[str, str]:
+    """Trajectory types installed by plug-ins: entry points ``<type> = package.module:factory``
+    of the group ``hydro.trajectory_types`` (declared in a package's ``setup.py``, like a
+    machine's other parts; :mod:`hydro_msgs_py.plugins`). ``factory(spec)`` takes the whole
+    spec (``type`` included) and returns a :class:`Trajectory`, raising ``ValueError`` naming
+    what is wrong. A machine whose references are not positions of the built-in shapes (a
+    speed-controlled drive's speed schedules) brings its own this way. A built-in type's name
+    cannot be taken."""
+    from importlib import metadata
+    out: dict[str, str] = {}
+    for ep in metadata.entry_points(group=GROUP_TRAJECTORY_TYPES):
+        if ep.name not in _SPECS and ep.name not in ('joints', 'trials') \
+                and ep.name not in _ALIASES:
+            out.setdefault(ep.name, ep.value)
+    return out
+
+
+def _plugged_trajectory(kind: str, ref: str, spec: dict[str, Any]) -> Trajectory:
+    from hydro_msgs_py.plugins import resolve
+    try:
+        factory = resolve(ref)
+    except Exception as exc:  # noqa: BLE001 -- a broken plug-in is named, not a traceback
+        raise ValueError(f'trajectory type {kind!r} ({ref}) does not load: '
+                         f'{type(exc).__name__}: {exc}') from None
+    traj = factory(spec)
+    if not isinstance(traj, Trajectory):
+        raise ValueError(f'trajectory type {kind!r} ({ref}) made a {type(traj).__name__}, '
+                         'not a Trajectory')
+    return traj
 
 
 def _segments(value: Any) -> list[tuple[float, float, float]]:
@@ -552,4 +591,5 @@ def default_spec(machine: str) -> dict[str, Any]:
 __all__ = ['Trajectory', 'Constant', 'Sine', 'MultiCycloidal', 'MinimumJerk', 'JointSet',
            'Trials',
            'reference', 'make_trajectory', 'default_trajectory', 'default_spec',
-           'paper_sine_spec', 'TRAJECTORY_TYPES']
+           'paper_sine_spec', 'plugin_trajectory_types', 'GROUP_TRAJECTORY_TYPES',
+           'TRAJECTORY_TYPES']
