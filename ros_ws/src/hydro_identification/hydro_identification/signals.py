@@ -427,8 +427,9 @@ def default_map(machine: Any) -> TopicMap:
 
     Built from the interface: per joint ``position`` (``joint_states`` ``position[i]``),
     ``velocity`` (``velocity[i]``, a speed sensor's reading; optional: most machines publish
-    none) and ``force`` (``effort[i]``, the actuator force; optional); per pressure ``<name>_pressure``
-    (``FluidPressure.fluid_pressure``, Pa; optional unless a control pressure); per command
+    none) and ``force`` (``effort[i]``, the actuator force; optional); per pressure
+    ``<name>_pressure`` (``FluidPressure.fluid_pressure``, Pa; optional unless a control
+    pressure); per command
     channel ``command`` (``/<ns>/command`` ``position[i]``, zero-order hold; with several
     channels ``position[<channel>]``, by the names the message carries, since several
     controllers may each command some of them); ``torque`` (``wrench.torque.z`` of each torque
