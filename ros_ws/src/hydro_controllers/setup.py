@@ -28,6 +28,15 @@ setup(
             'controller_node = hydro_controllers.controller_node:main',
             'reference_node = hydro_controllers.reference_node:main',
         ],
+        # speed-reference types of the pressure-coupling drive (trajectory types as plug-ins,
+        # hydro_controllers.trajectories.plugin_trajectory_types)
+        'hydro.trajectory_types': [
+            'speed_profile = hydro_controllers.pressure_coupling_drive.references:speed_profile',
+            'speed_steps = hydro_controllers.pressure_coupling_drive.references:speed_steps',
+            'speed_sine = hydro_controllers.pressure_coupling_drive.references:speed_sine',
+            'speed_triangle = hydro_controllers.pressure_coupling_drive.references:speed_triangle',
+            'ten_mode = hydro_controllers.pressure_coupling_drive.references:ten_mode',
+        ],
         # the controller families of this package's machines, as plug-ins
         # (<machine>.<family>; hydro_msgs_py.plugins)
         'hydro.controller_families': [

@@ -30,6 +30,7 @@ setup(
         'hydro.machines': [
             'forestry_crane = hydro_plants.forestry_crane.plugin:MACHINE',
             'pneumatic_cylinder = hydro_plants.pneumatic_cylinder.plugin:MACHINE',
+            'pressure_coupling_drive = hydro_plants.pressure_coupling_drive.plugin:MACHINE',
         ],
     },
 )
