@@ -416,7 +416,10 @@ class SpeedAfsmc(_SlidingSpeedLaw):
         E_hat' = gamma2 |s| u_rfz  if |s| >= s0, else 0         (D24)
 
     T is the measured shaft torque. No model term enters: the fuzzy system learns the
-    equivalent control u* of (D15). The adaptation is integrated by explicit Euler per
+    equivalent control u* of (D15). Two readings are the parameter file's [assumed]: the unit
+    of s in (D23)-(D24) (``s_scale`` per rpm/s; Phi and s0 are in rpm/s either way) and
+    sat(s/Phi) for sgn s in (D20) (``boundary_layer``); the file's comments give the
+    measurements behind them. The adaptation is integrated by explicit Euler per
     period; theta_i is projected onto [-theta_max, theta_max] and E_hat onto
     [0, E_hat_max], and while u is at the +-u_max limit theta does not adapt in the
     direction that deepens the saturation [assumed: the paper states none of these guards].

@@ -12,15 +12,17 @@ filter:
 law:
   s_unit: rad/s^2          # the unit of s in the adaptation laws (D23)-(D24) [A]. The paper's
                            # Phi and s0 are in rpm/s; with s in rpm/s, gamma1 = 16 makes the
-                           # theta loop a PI on e of 16 V/rpm (the PID's KP is 0.0045) and the
-                           # loop oscillates (measured: E_hat and theta run away). With s in
-                           # rad/s^2 (SI) the same printed gains are 9.55 x smaller and the loop
-                           # is stable. Phi and s0 below stay in rpm/s (|s|/Phi, |s| >= s0).
+                           # theta loop a PI on e of 16 V/rpm (the PID's KP is 0.0045 V/rpm) and
+                           # the loop limit-cycles: measured on the multiple step (s0 = 5, no
+                           # bounds) E_hat 210 V after 60 s, the command jumping 2.2 V (std) from
+                           # period to period. In SI (rad/s^2) the same printed gains act 9.55 x
+                           # more slowly and the loop is quiet. Phi and s0 stay in rpm/s.
   reaching_sign: sat       # sgn s of (D20) replaced by sat(s/Phi) [A]: u_rfz(0) = 0.25, so with
-                           # sgn the reaching term jumps by 0.5 E_hat at s = 0; sampled at 2 ms
-                           # behind the w' filter this is a relay limit cycle whose |s| exceeds s0
-                           # and E_hat then grows without end (measured: 264 V after 50 s).
-                           # sgn = the paper's law as printed.
+                           # sgn the reaching term jumps by 0.5 E_hat at s = 0, a relay sampled
+                           # at 2 ms behind the w' filter. Measured on the multiple step: the same
+                           # tracking (RMS 2.33 rpm against 2.29) with the command's period-to-
+                           # period change 0.83 V (std) against 0.21 V, and with s0 = 5 rpm/s the
+                           # relay's |s| keeps E_hat growing (13 V at 60 s). sgn = as printed.
 fuzzy:                     # (D17)-(D18): 5 Gaussians per input, 25 rules [A: centres over the
                            # paper's operating range, width = spacing]
   speed_centres: [0.0, 250.0, 500.0, 750.0, 1000.0]   # rpm
@@ -35,11 +37,13 @@ gains:
   gamma2: 0.2              # (D24) [S], on |s| in law.s_unit
   phi: 50.0                # rpm/s, normalisation of |s| in (D20)-(D21) [S]
   s0: 30.0                 # rpm/s, dead-zone of (D24) [A: "trial and error"; the noise of s on
-                           # this sensor set is 7-10 rpm/s std at steady speed (measured), so the
-                           # 5 rpm/s first tried let E_hat climb on noise alone (0.1 V/s); 30 is
-                           # 3 std: E_hat grows on transients only]
-  e_hat0: 1.0              # V, E_hat(0) [A: gives the reaching term damping from the start;
-                           # the theta loop alone is not stable for c1 tau > 1]
+                           # this sensor set is 7-10 rpm/s std at steady speed (measured), so
+                           # s0 = 5 rpm/s let E_hat climb on noise alone (0.1 V/s, 7.1 V at 60 s
+                           # of the multiple step against 4.0 V); 30 is 3 std: E_hat grows on
+                           # transients only]
+  e_hat0: 1.0              # V, E_hat(0) [A: the reaching term damps the theta loop from the
+                           # start (that loop alone is not stable for c1 tau > 1); measured on
+                           # the multiple step: RMS 2.29 rpm, 2.47 with E_hat(0) = 0]
   e_hat_max: 10.0          # V, projection bound of E_hat (the command range) [A]
   theta_max: 10.0          # V, projection bound of each theta_i (the command range) [A]
 limits:

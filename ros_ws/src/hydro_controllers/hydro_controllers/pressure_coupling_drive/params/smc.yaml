@@ -18,15 +18,18 @@ filter:
   bandwidth: 60.0          # rad/s, critically damped state-variable filter giving w' [A: the
                            # 12-bit speed reading (1.5 rpm step) differentiated at 500 Hz is
                            # ~700 rpm/s; at 60 rad/s the noise of w' is a few rpm/s and the
-                           # lag (33 ms) is a tenth of the DCM's tau; 30 rad/s doubled the RMS
-                           # error on a 300-900 rpm multiple step, measured]
+                           # lag (33 ms) is a tenth of the DCM's tau; measured on the multiple
+                           # step, 30 rad/s gave 1.7 x (SMC) and 2.2 x (AFSMC) the RMS error]
 gains:
   c1: 3.75                 # 1/s, the paper's surface slope (the AFSMC's c1) [S]
-  eta: 1000.0              # rpm/s^2 [A]: above the bound of |D'| of (D13) with a 50 N m brake:
-                           # brake 50/(J tau) = 637 rpm/s^2, dead-zone bp g' = 0.3 V * 459 = 138,
-                           # losses and friction ~10 N m -> 127, dp 125..150 bar vs 140 with
-                           # u ~ 2 V -> 100; sum ~1000 rpm/s^2
-  phi: 50.0                # rpm/s, boundary layer, the AFSMC's Phi [S]; eta/(g' Phi) = 0.044 V
+  eta: 1500.0              # rpm/s^2 [A]: the bound of |D'| of (D13) with a 50 N m brake, with a
+                           # margin of 1.5: brake 50/(J tau) = 637 rpm/s^2, dead-zone bp g' =
+                           # 0.3 V * 459 = 138, losses and friction ~10 N m -> 127, dp 125..150
+                           # bar vs 140 with u ~ 2 V -> 100; sum ~1000 rpm/s^2. Measured on the
+                           # 0-300-600-900-600-300 rpm multiple step with 50 N m at 35-50 s:
+                           # RMS error 8.2 rpm at eta = 1000, 5.0 at 1500 (the switching term,
+                           # at most eta/g' = 3.3 V, must hold the brake); no brake 2.9 / 2.6
+  phi: 50.0                # rpm/s, boundary layer, the AFSMC's Phi [S]; eta/(g' Phi) = 0.065 V
                            # per rpm/s inside it
 limits:
   u_max: 10.0              # V, DCM command range
