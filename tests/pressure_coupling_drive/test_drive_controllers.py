@@ -85,8 +85,9 @@ def ref_at(speed_rpm=300.0, stamp=0):
 # 300 rpm step (1 s cosine ramp); the steady error is the mean and the RMS of w_d - w over the
 # last 2 s of the run. Measured on this model with its sensors (noise seed 1): the PID's integral
 # (KI = 0.0005 V/(rpm s)) is slow, 27.6 rpm off at 6-8 s, 5.1 rpm at 18-20 s, 1.9 rpm at 28-30 s,
-# so it runs 20 s; SMC 1.7 rpm at 6-8 s (the boundary layer's offset: the nominal model misses
-# the dead-zone and the losses); AFSMC 0.01 rpm mean, 0.15 rpm RMS.
+# so it runs 20 s; SMC 1.2 rpm at 6-8 s (the boundary layer's offset: the nominal model misses
+# the dead-zone and the losses); AFSMC 0.01 rpm mean, 0.15 rpm RMS (after a first-step
+# overshoot to 329 rpm while theta learns from its random start).
 STEP_RUNS = {'pid': (20.0, 8.0), 'smc': (8.0, 3.0), 'afsmc': (8.0, 1.0)}
 
 
