@@ -42,7 +42,8 @@ BRAKES = (20.0, 50.0)                # N m
 @dataclass(frozen=True)
 class Case:
     reference: str
-    brake: float = 0.0               # N m over BRAKE_WINDOW, 0 = none
+    brake: float = 0.0               # N m over brake_window, 0 = none
+    brake_window: tuple[float, float] = BRAKE_WINDOW     # s
 
     @property
     def name(self) -> str:
@@ -58,7 +59,8 @@ def cases() -> list[Case]:
 def brake_schedule(case: Case) -> list[dict[str, float]]:
     if not case.brake:
         return []
-    return [{'torque': case.brake, 'start': BRAKE_WINDOW[0], 'stop': BRAKE_WINDOW[1]}]
+    return [{'torque': case.brake, 'start': case.brake_window[0],
+             'stop': case.brake_window[1]}]
 
 
 def trajectory(case: Case):
@@ -72,8 +74,9 @@ def duration(case: Case) -> float:
 
 def run_case(family: str, case: Case, seed: int = 0, plant_params: str = '',
              controller_params: str | None = None, diagnostics: bool = False,
-             split_bench: bool = False) -> dict[str, Any]:
+             split_bench: bool = False, duration_s: float | None = None) -> dict[str, Any]:
     """One in-process closed loop; returns ``{'run': arrays, 'metrics': dict}``.
+    ``duration_s``: simulate this long instead of the reference and 2 s.
     ``split_bench``: the bench program as a law of its own (family ``bench``, channels pump
     and brake_torque) beside the speed law (``dcm_voltage``), as a node graph with a bench
     node runs them."""
@@ -87,7 +90,8 @@ def run_case(family: str, case: Case, seed: int = 0, plant_params: str = '',
         bench = make_controller('bench', None, machine=MACHINE, control_period=1.0 / RATE,
                                 overrides=overrides)
         controller = [(law, ('dcm_voltage',)), (bench, ('pump', 'brake_torque'))]
-    run = run_lockstep(adapter, controller, trajectory(case), duration(case), RATE,
+    run = run_lockstep(adapter, controller, trajectory(case),
+                       duration(case) if duration_s is None else duration_s, RATE,
                        diagnostics=diagnostics)
     return {'run': run, 'metrics': metrics(run, case)}
 
@@ -127,7 +131,7 @@ def metrics(run: dict[str, np.ndarray], case: Case) -> dict[str, Any]:
         'duration_s': float(t[-1] + dt),
     }
     if case.brake:
-        a, b = BRAKE_WINDOW
+        a, b = case.brake_window
         win = (t >= a) & (t < b + 5.0)          # the step and 5 s after its release
         out['brake_rms_rpm'] = float(np.sqrt(np.mean(e[win] ** 2)))
         out['brake_peak_rpm'] = float(np.max(np.abs(e[win])))
@@ -197,7 +201,8 @@ GRAPH_FAMILY = 'afsmc'
 
 def run_case_graph(out, family: str = GRAPH_FAMILY, case: Case = GRAPH_CASE, seed: int = 0,
                    plant_params: str = '', quiet: bool = True,
-                   domain_id: int | None = None) -> dict[str, Any]:
+                   domain_id: int | None = None,
+                   duration_s: float | None = None) -> dict[str, Any]:
     """``case`` through the ROS node graph in lockstep: recorder, plant, reference, a bench
     node (family ``bench``, channels pump and brake_torque, the case's brake in its file) and
     a speed node of ``family`` (channel dcm_voltage), each its own process. Returns the
@@ -217,7 +222,8 @@ def run_case_graph(out, family: str = GRAPH_FAMILY, case: Case = GRAPH_CASE, see
     bench['bench']['brake'] = brake_schedule(case)
     bench_file = out / 'params' / 'bench_case.yaml'
     bench_file.write_text(yaml.safe_dump(bench, sort_keys=False))
-    args = SimpleNamespace(mode='lockstep', rate=RATE, duration=duration(case), seed=seed,
+    length = duration(case) if duration_s is None else duration_s
+    args = SimpleNamespace(mode='lockstep', rate=RATE, duration=length, seed=seed,
                            plant_params=plant_params, preset='', load='',
                            watchdog_periods=10,
                            trajectory=json.dumps(PAPER_REFERENCES[case.reference]),
@@ -227,7 +233,8 @@ def run_case_graph(out, family: str = GRAPH_FAMILY, case: Case = GRAPH_CASE, see
         {'family': 'bench', 'id': 'bench', 'channels': ['pump', 'brake_torque'],
          'params_file': str(bench_file)}], MACHINE, quiet=quiet)
     rec = read_recording(out / 'bag')
-    ref = run_case(family, case, seed, plant_params, split_bench=True)['run']
+    ref = run_case(family, case, seed, plant_params, split_bench=True,
+                   duration_s=length)['run']
     n = min(len(rec['t']), len(ref['t']))
     same = {
         'angle_max_diff_rad': float(np.max(np.abs(rec['angle'][:n] - ref['position'][:n]))),
