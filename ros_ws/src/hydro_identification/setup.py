@@ -32,6 +32,7 @@ setup(
         'hydro.identification_models': [
             'forestry_crane = hydro_identification.forestry_crane.model:MODEL',
             'pneumatic_cylinder = hydro_identification.pneumatic_cylinder.model:MODEL',
+            'pressure_coupling_drive = hydro_identification.pressure_coupling_drive.model:MODEL',
         ],
     },
 )

@@ -451,25 +451,26 @@ N_WIN = 6
 
 
 @njit(cache=True)
-def simulate_windows(x0, before, inputs, params, dt, nsub):
+def simulate_windows(x0, before, window, inputs, params, dt, nsub):
     """Windows of a record for identification: x0 (B, N_WIN) the start of each window
     [theta, w, -, ps, pump, -] (speed, HP pressure and the pump latch from the measurement),
-    ``before`` (B, H, N_INPUTS) the H periods of inputs before each window, ``inputs``
-    (B, N, N_INPUTS) the window's, params (B, N_PARAMS). The displacement beta at the start
-    is replayed from the commands before the window through each row's own DCM
-    (:func:`replay_displacement`), the gas volume is that of the measured ps with each row's
-    accumulator. Returns (B, N + 1, N_WIN): [theta, w, beta, ps, pump, Ta] (Ta the shaft
-    torque of eqs. (4), (6) with the row's parameters)."""
-    nb, nh, n = inputs.shape[0], before.shape[1], inputs.shape[1]
+    ``before`` (B, H) and ``window`` (B, N) the sample numbers (into ``inputs``, (M,
+    N_INPUTS), the record's inputs) of the H periods before each window and of the window's
+    N periods, params (B, N_PARAMS). The displacement beta at the start is replayed from the
+    commands before the window through each row's own DCM (:func:`replay_displacement`), the
+    gas volume is that of the measured ps with each row's accumulator. Returns (B, N + 1,
+    N_WIN): [theta, w, beta, ps, pump, Ta] (Ta the shaft torque of eqs. (4), (6) with the
+    row's parameters)."""
+    nb, nh, n = window.shape[0], before.shape[1], window.shape[1]
     out = np.empty((nb, n + 1, N_WIN))
     uhist = np.empty(nh + n)
     s = np.zeros(N_STATES)
     for b in range(nb):
         p = params[b]
         for k in range(nh):
-            uhist[k] = clean_command(before[b, k, IN_U], p)
+            uhist[k] = clean_command(inputs[before[b, k], IN_U], p)
         for k in range(n):
-            uhist[nh + k] = clean_command(inputs[b, k, IN_U], p)
+            uhist[nh + k] = clean_command(inputs[window[b, k], IN_U], p)
         for i in range(N_STATES):
             s[i] = 0.0
         s[THETA] = x0[b, WIN_THETA]
@@ -480,7 +481,7 @@ def simulate_windows(x0, before, inputs, params, dt, nsub):
         s[PUMP] = 1.0 if x0[b, WIN_PUMP] > 0.5 else 0.0
         _window_row(s, p, out[b, 0])
         for k in range(n):
-            rk4_period_history(s, inputs[b, k], p, dt, nsub, uhist, nh + k)
+            rk4_period_history(s, inputs[window[b, k]], p, dt, nsub, uhist, nh + k)
             _window_row(s, p, out[b, k + 1])
     return out
 
