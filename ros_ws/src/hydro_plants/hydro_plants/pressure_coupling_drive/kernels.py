@@ -32,8 +32,9 @@ are x): ``coulomb_friction``, ``stribeck_friction``, ``viscous_friction`` in
 :func:`friction_torque`; ``torque_loss`` in :func:`loss_torque`; ``volumetric_leakage`` in
 :func:`secondary_flow`; ``dcm_deadzone`` in :func:`deadzone`; ``accumulator_precharge`` in
 :func:`precharge`; ``brake_torque_offset`` in :func:`brake_torque`; ``dcm_delay`` through the
-command history of :func:`rk4_period_history` (the DCM voltage of each substep taken Td earlier,
-to the substep); ``sensor_bias`` acts on the readings only (``sensors.py``).
+command history of :func:`rk4_period_history` (the dead-zone output of each substep taken Td
+earlier, the substep's mean where the delayed command changes within it); ``sensor_bias``
+acts on the readings only (``sensors.py``).
 
 Every sgn(w) of a torque that opposes the motion is the smooth tanh(w / w_eps), so the
 right-hand side is continuous and a fixed-step integrator needs no event handling: a braked
@@ -357,33 +358,47 @@ def rk4_period(s, inp, p, dt, nsub):
 
 @njit(cache=True)
 def delay_substeps(p, h):
-    """The ``dcm_delay`` dead time in substeps of length h (rounded, >= 0)."""
+    """The ``dcm_delay`` dead time in substeps of length h (>= 0; 0 without the effect)."""
     d = p[E_DELAY]
-    return int(math.floor(d / h + 0.5)) if d > 0.0 else 0
+    return d / h if d > 0.0 else 0.0
 
 
 @njit(cache=True)
-def delayed_command(uhist, kcur, j, nsub, dsub):
-    """The DCM voltage acting in substep j of period ``kcur`` of the command history
-    ``uhist`` (one cleaned voltage per period) delayed by ``dsub`` substeps; before the
-    history's first period its first command."""
-    m = kcur * nsub + j - dsub
-    k = m // nsub if m >= 0 else 0
-    return uhist[k]
+def _command_at(uhist, m, nsub):
+    """The voltage of substep ``m`` of the history (its period's; the first before it)."""
+    return uhist[m // nsub] if m >= 0 else uhist[0]
+
+
+@njit(cache=True)
+def delayed_deadzone(uhist, kcur, j, nsub, dsub, p):
+    """w_dz of eq. (14) in substep j of period ``kcur`` of the command history ``uhist`` (one
+    cleaned voltage per period) delayed by ``dsub`` substeps (a real number): the delayed
+    substep overlaps two substeps of the history, and w_dz is their mean weighted by the
+    overlap (the substep's mean of the delayed w_dz, continuous in the delay); the plain w_dz
+    where both carry the same voltage. Before the history's first period its first command."""
+    x = kcur * nsub + j - dsub
+    a = int(math.floor(x))
+    f = x - a
+    ua = _command_at(uhist, a, nsub)
+    ub = _command_at(uhist, a + 1, nsub)
+    if ua == ub or f == 0.0:
+        return deadzone(ua, p)
+    return (1.0 - f) * deadzone(ua, p) + f * deadzone(ub, p)
 
 
 @njit(cache=True)
 def rk4_period_history(s, inp, p, dt, nsub, uhist, kcur):
     """:func:`rk4_period` with the ``dcm_delay`` dead time: ``uhist`` holds the cleaned DCM
     voltages of the periods (``uhist[kcur]`` this period's, the clipped u of ``inp``), and
-    substep j is driven by the voltage Td earlier (to the substep, :func:`delayed_command`).
+    substep j is driven by the voltage Td earlier (:func:`delayed_deadzone`).
     With no delay it is :func:`rk4_period`."""
     u, pump, brake, tau = clean_inputs(inp, p)
     h = dt / nsub
     dsub = delay_substeps(p, h)
     wdz = np.empty(nsub)
     for j in range(nsub):
-        wdz[j] = deadzone(u if dsub == 0 else delayed_command(uhist, kcur, j, nsub, dsub), p)
+        wdz[j] = (deadzone(u, p) if dsub == 0.0 else
+                  delayed_deadzone(uhist, kcur, j, nsub, dsub, p))
     _integrate(s, wdz, pump, brake_torque(brake, p), tau, p, h, nsub)
 
 
@@ -432,7 +447,8 @@ def replay_displacement(uhist, n, p, dt, nsub):
     beta = 0.0
     for k in range(n):
         for j in range(nsub):
-            wz = deadzone(delayed_command(uhist, k, j, nsub, dsub), p)
+            wz = (deadzone(uhist[k], p) if dsub == 0.0 else
+                  delayed_deadzone(uhist, k, j, nsub, dsub, p))
             k1 = dcm_rate(beta, wz, p)
             k2 = dcm_rate(beta + 0.5 * h * k1, wz, p)
             k3 = dcm_rate(beta + 0.5 * h * k2, wz, p)
