@@ -13,7 +13,8 @@ Windows start from the measured state: the speed (smoothed), the HP pressure (sm
 gas volume is that pressure's through each candidate's accumulator, eq. (8)) and the pump's
 latch (the command where it is 0 or 1, else the hysteresis of Sect. 4.2 replayed on the
 measured pressure). The displacement ratio beta is not measured: each window is given the
-commands of the :data:`HISTORY_TAUS` DCM time constants before it, and the kernel replays the
+commands of the :data:`HISTORY_TAUS` DCM time constants before it (0 V before the record's
+start: the plant resets PM2 to zero displacement), and the kernel replays the
 DCM (eq. (7) with the dead-zone of eq. (14) and the dcm_delay dead time) through them with each
 candidate's own parameters (:func:`hydro_plants.pressure_coupling_drive.kernels.
 simulate_windows`), as the cylinder's spool state is replayed.
@@ -47,6 +48,10 @@ HISTORY_TAUS = 20.0
 #: forgets a start error only over J / (C + Cv) = 36 s, the accumulator's pressure never
 START_SPEED_S = 0.1
 START_PRESSURE_S = 0.2
+#: Pa: the pump's hysteresis replayed on the smoothed pressure switches this much before the
+#: thresholds (the smoother rounds the turning point of the pressure at the switch by ~0.05
+#: bar; at the 10 bar/s a charge or a draw moves, 0.3 bar is 30 ms early)
+LATCH_MARGIN = 0.3e5
 _OUT = {'velocity': 1, 'hp_pressure': 3, 'force': 5}     # kernels.WIN_W, WIN_PS, WIN_TA
 
 
@@ -58,10 +63,11 @@ def pump_commands(raw: np.ndarray) -> np.ndarray:
 
 
 def pump_latch(commands: np.ndarray, hp: np.ndarray, on_pressure: float, off_pressure: float,
-               initial: float) -> np.ndarray:
+               initial: float, margin: float = LATCH_MARGIN) -> np.ndarray:
     """The pump's latch at the start of every period: the last period's command where it was
     0 or 1, else the hysteresis of Ahn et al. 2011, Sect. 4.2 (off at or above
-    ``off_pressure``, on at or below ``on_pressure``) on the measured pressure ``hp``;
+    ``off_pressure``, on at or below ``on_pressure``) on the measured pressure ``hp``,
+    ``margin`` before each threshold (:data:`LATCH_MARGIN`);
     ``initial`` before the first period."""
     n = len(commands)
     out = np.empty(n)
@@ -71,9 +77,9 @@ def pump_latch(commands: np.ndarray, hp: np.ndarray, on_pressure: float, off_pre
             c = commands[k - 1]
             if c >= 0.0:
                 latch = c
-            elif latch > 0.5 and hp[k] >= off_pressure:
+            elif latch > 0.5 and hp[k] >= off_pressure - margin:
                 latch = 0.0
-            elif latch < 0.5 and hp[k] <= on_pressure:
+            elif latch < 0.5 and hp[k] <= on_pressure + margin:
                 latch = 1.0
         out[k] = latch
     return out
@@ -163,14 +169,23 @@ class DriveIdentModel(EffectsCandidatesMixin):
                   burn_in_s: float = 0.0):
         from hydro_plants.pressure_coupling_drive import kernels as K
         from hydro_plants.pressure_coupling_drive.effects import MAX_DELAY
-        inputs = np.ascontiguousarray(cond['inputs'])
-        last = len(inputs) - 1
+        # the record's inputs and, last, the neutral one (0 V, the adapter's neutral) that
+        # stands for the periods before the record: a record starts with PM2 at zero
+        # displacement, as the plant resets
+        inputs = np.ascontiguousarray(np.vstack([cond['inputs'], np.zeros((1, 4))]))
+        last = len(inputs) - 2
 
         def numbers(x: np.ndarray) -> np.ndarray:
             return np.ascontiguousarray(np.clip(np.rint(x), 0, last).astype(np.int64))
 
         def history_kernel(x0, before, u, tau, pv, dt, nsub):
-            return K.simulate_windows(x0, numbers(before), numbers(u), inputs, pv, dt, nsub)
+            # the periods before each window counted back from its first sample (the
+            # simulator's clamped numbers would repeat the record's first command)
+            w = numbers(u)
+            h = before.shape[1]
+            past = w[:, :1] - h + np.arange(h)[None, :]
+            past = np.ascontiguousarray(np.where(past < 0, last + 1, past))
+            return K.simulate_windows(x0, past, w, inputs, pv, dt, nsub)
 
         def kernel(x0, u, tau, pv, dt, nsub):
             return history_kernel(x0, np.zeros((u.shape[0], 0)), u, tau, pv, dt, nsub)
