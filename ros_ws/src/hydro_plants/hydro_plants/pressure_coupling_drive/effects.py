@@ -173,16 +173,16 @@ EFFECTS: tuple[Effect, ...] = (
     Effect(
         'sensor_bias', 'speed sensor, torque sensor and HP pressure transducer (measurement '
         'only)',
-        (_p('sensor_bias', 'speed', 'rad/s', 0.0, (-5.0, 5.0), 0.5,
-            'zero offset of the speed reading',
+        (_p('sensor_bias', 'speed', 'rad/s', 0.0, (-5.0, 5.0), 2.0,
+            'zero offset of the speed reading (typical: 20 rpm, 0.7 % of the span)',
             # 0.05 rad/s is the speed sensor's noise (a third of its A/D step)
             resolution=0.05),
-         _p('sensor_bias', 'torque', 'N m', 0.0, (-5.0, 5.0), 0.5,
-            'zero offset of the shaft torque reading',
+         _p('sensor_bias', 'torque', 'N m', 0.0, (-5.0, 5.0), 1.0,
+            'zero offset of the shaft torque reading (typical: 0.5 % of the span)',
             # 0.05 N m: a quarter of the torque sensor's noise, half its A/D step
             resolution=0.05),
          _p('sensor_bias', 'pressure', 'Pa', 0.0, (-5.0e5, 5.0e5), 1.0e5,
-            'zero offset of the HP pressure reading',
+            'zero offset of the HP pressure reading (typical: 0.4 % of the span)',
             # 1e4 Pa (0.1 bar): half the transducer's noise
             resolution=1.0e4)),
         'Zero offsets of the bench transducers (Fraden 2016): the published speed, shaft '

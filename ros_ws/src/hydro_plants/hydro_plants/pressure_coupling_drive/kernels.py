@@ -436,19 +436,29 @@ def step_batch_history(states, inputs, params, dt, nsub, ubuf, first):
                            ubuf.shape[1] - 1)
 
 
+#: periods before a window's start that :func:`replay_displacement` integrates with the model's
+#: own substeps (before them: one RK4 step a period, whose error on the DCM's 3.3 1/s is
+#: (h / tau)^5 / 120 = 1e-13 a period, and which the lag forgets by exp(-1 s / tau) before
+#: the window)
+REPLAY_FINE_PERIODS = 500
+
+
 @njit(cache=True)
 def replay_displacement(uhist, n, p, dt, nsub):
     """beta after the first ``n`` periods of the command history ``uhist`` (cleaned voltages,
     one a period), started at 0 with the first command held before: eq. (7) alone, with the
-    same RK4 substeps, dead-zone, ``dcm_delay`` and stop projection as the full model (the
-    DCM's rate depends on beta and the command only, so this is the full model's beta)."""
-    h = dt / nsub
-    dsub = delay_substeps(p, h)
+    same dead-zone, ``dcm_delay`` and stop projection as the full model (the DCM's rate depends
+    on beta and the command only), RK4 with the model's substeps over the last
+    :data:`REPLAY_FINE_PERIODS` periods and one step a period before them."""
     beta = 0.0
+    fine = n - REPLAY_FINE_PERIODS
     for k in range(n):
-        for j in range(nsub):
+        ns = nsub if k >= fine else 1
+        h = dt / ns
+        dsub = delay_substeps(p, h)
+        for j in range(ns):
             wz = (deadzone(uhist[k], p) if dsub == 0.0 else
-                  delayed_deadzone(uhist, k, j, nsub, dsub, p))
+                  delayed_deadzone(uhist, k, j, ns, dsub, p))
             k1 = dcm_rate(beta, wz, p)
             k2 = dcm_rate(beta + 0.5 * h * k1, wz, p)
             k3 = dcm_rate(beta + 0.5 * h * k2, wz, p)
