@@ -35,6 +35,17 @@ MACHINES = {
         load='load_pneumatic_params', kernels='hydro_plants.pneumatic_cylinder.kernels',
         states={'N_STATES'},
         scaled={'static_friction', 'coulomb_friction', 'viscous_friction'}),
+    'pressure_coupling_drive': dict(
+        params='hydro_plants.pressure_coupling_drive.params', cls='DriveParams',
+        load='load_drive_params', kernels='hydro_plants.pressure_coupling_drive.kernels',
+        states={'THETA', 'W', 'BETA', 'VGAS', 'PUMP', 'E_PUMP', 'E_DRAWN', 'E_RECOVERED',
+                'E_RELIEF', 'N_STATES', 'IN_U', 'IN_PUMP', 'IN_BRAKE', 'IN_TAU', 'N_INPUTS',
+                'OUT_SPEED', 'OUT_ANGLE', 'OUT_TA', 'OUT_TI', 'OUT_PS', 'OUT_PR', 'OUT_Q1',
+                'OUT_Q2', 'OUT_QR', 'OUT_PUMP', 'OUT_BETA', 'OUT_EACC', 'OUT_E_PUMP',
+                'OUT_E_DRAWN', 'OUT_E_RECOVERED', 'OUT_E_RELIEF', 'N_OUTPUTS', 'WIN_THETA',
+                'WIN_W', 'WIN_BETA', 'WIN_PS', 'WIN_PUMP', 'WIN_TA', 'N_WIN',
+                'REPLAY_FINE_PERIODS'},       # (a step count of the history replay)
+        scaled=set()),
 }
 # the identification tables as they were written by hand before the spec (results must not
 # change): output-error defaults and re-calibration candidates
@@ -67,6 +78,26 @@ IDENT_TABLES = {
          'underlap': ('1', 0.5, 2.0)},
         {'friction': ('static_friction', 'coulomb_friction', 'viscous_friction'),
          'valve': ('max_conductance', 'underlap')}),
+    # the drive's, as its spec declares them (no hand-written tables came before it)
+    'pressure_coupling_drive': (
+        {'leakage': (0.3, 3.0), 'loss_torque': (0.5, 2.0), 'loss_viscous': (0.5, 2.0),
+         'loss_torque_ratio': (0.5, 2.0), 'dcm_time_constant': (0.5, 2.0),
+         'dcm_gain': (0.7, 1.4), 'deadzone_positive': (0.5, 2.0),
+         'deadzone_negative': (0.5, 2.0), 'inertia': (0.7, 1.4), 'coulomb': (0.5, 2.0),
+         'viscous': (0.5, 2.0), 'gas_volume': (0.7, 1.4)},
+        {'leakage': ('m^3/(s Pa)', 0.3, 3.0), 'loss_torque': ('N m', 0.5, 2.0),
+         'loss_viscous': ('N m s/rad', 0.5, 2.0), 'loss_torque_ratio': ('1', 0.5, 2.0),
+         'dcm_time_constant': ('s', 0.5, 2.0), 'dcm_gain': ('m^3/(rad V)', 0.7, 1.4),
+         'deadzone_positive': ('V', 0.5, 2.0), 'deadzone_negative': ('V', 0.5, 2.0),
+         'deadzone_slope': ('1', 0.5, 2.0), 'inertia': ('kg m^2', 0.7, 1.4),
+         'coulomb': ('N m', 0.5, 2.0), 'static_friction': ('N m', 0.5, 2.0),
+         'stribeck_speed': ('rad/s', 0.5, 2.0), 'viscous': ('N m s/rad', 0.5, 2.0),
+         'gas_volume': ('m^3', 0.7, 1.4), 'polytropic_exponent': ('1', 0.5, 2.0)},
+        {'losses': ('leakage', 'loss_torque', 'loss_viscous', 'loss_torque_ratio'),
+         'dcm': ('dcm_time_constant', 'dcm_gain', 'deadzone_positive', 'deadzone_negative',
+                 'deadzone_slope'),
+         'friction': ('coulomb', 'static_friction', 'stribeck_speed', 'viscous'),
+         'accumulator': ('gas_volume', 'polytropic_exponent')}),
 }
 
 
