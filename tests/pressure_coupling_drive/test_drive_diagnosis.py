@@ -10,11 +10,11 @@ map's names; the identification model's ``condition`` and ``simulator`` and the 
 those ``hydro-identify diagnose`` runs (2 s windows, no burn-in). The nominal model never has
 the effect.
 
-Cases run here (about 40 s each): every effect that is not a base-parameter change (the DCM
-dead time, the brake offset, a torque-sensor offset: named first, size within 20 %, the gap at
-least halved), one that is (the dead-zone: re-calibrated to the effect's size within 20 %), the
-null case and a miscalibrated group; the other same_as effects, the speed and pressure sensor
-offsets and the other groups with ``HYDRO_DRIVE_DIAGNOSIS_ALL=1``.
+Cases run here (about 40 s each): two effects that are not a base-parameter change (the DCM
+dead time and a torque-sensor offset: named first, size within 20 %, the gap at least halved),
+one that is (PM2's leakage: re-calibrated to the effect's size within 20 %), the null case and
+a miscalibrated group; with ``HYDRO_DRIVE_DIAGNOSIS_ALL=1`` also the brake offset, the speed and
+pressure sensor offsets, the other same_as effects and the other groups (17 cases in all).
 The Stribeck peak is not seen by this experiment (it acts below 0.05 rad/s, under the speed
 sensor's A/D step): its case is an expected failure.
 """
@@ -107,9 +107,9 @@ def shrank(res) -> bool:
     return after[k] <= 0.5 * before[k]
 
 
-NAMED = [('dcm_delay', {}), ('brake_torque_offset', {}), ('sensor_bias', {'torque': 1.0}),
+NAMED = [('dcm_delay', {}), ('sensor_bias', {'torque': 1.0}), ('brake_torque_offset', {}),
          ('sensor_bias', {}), ('sensor_bias', {'pressure': 1e5})]
-NAMED_HERE = 3          # the first three; the others with HYDRO_DRIVE_DIAGNOSIS_ALL=1
+NAMED_HERE = 2          # the first two; the others with HYDRO_DRIVE_DIAGNOSIS_ALL=1
 
 
 def _case(i, case):
@@ -152,7 +152,7 @@ def _true_base(name: str, base: str, nominal) -> float:
 
 
 SAME_AS = sorted(n for n, e in LIB.items() if e.same_as and n != 'stribeck_friction')
-SAME_AS_HERE = ('dcm_deadzone',)
+SAME_AS_HERE = ('volumetric_leakage',)
 
 
 @pytest.mark.parametrize('name', [n if n in SAME_AS_HERE or ALL else pytest.param(
