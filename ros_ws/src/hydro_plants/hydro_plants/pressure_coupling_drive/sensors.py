@@ -29,6 +29,9 @@ class DriveSensors:
     def __init__(self, params: DriveParams, seed: int = 0, noise: bool = True):
         self.bits = int(params.adc_bits)
         self.rng = np.random.default_rng(seed)
+        self._buffer: list[float] = []
+        self._next = 0
+        self._out = np.empty(k.N_OUTPUTS)
         scale = 1.0 if noise else 0.0
         # name -> (low, high, noise std)
         self.channels = {
@@ -41,11 +44,23 @@ class DriveSensors:
             'flow': (-params.flow_range, params.flow_range, scale * params.flow_noise_std),
         }
 
+    #: standard normals drawn per refill of the noise buffer (the same stream as one draw per
+    #: reading: numpy's Generator fills an array with its successive scalar draws)
+    BLOCK = 4096
+
+    def _normal(self) -> float:
+        i = self._next
+        if i >= len(self._buffer):
+            self._buffer = self.rng.standard_normal(self.BLOCK).tolist()
+            i = 0
+        self._next = i + 1
+        return self._buffer[i]
+
     def read(self, name: str, value: float) -> float:
         """The reading of channel ``name`` for the true ``value``: noise, span, A/D step."""
         lo, hi, std = self.channels[name]
         if std > 0.0:
-            value = value + std * float(self.rng.standard_normal())
+            value = value + std * self._normal()
         value = min(hi, max(lo, value))
         if self.bits > 0:
             step = (hi - lo) / 2 ** self.bits
@@ -56,7 +71,7 @@ class DriveSensors:
         """Readings of one state with kernel parameter vector ``p``: shaft speed (rad/s),
         shaft torque Ta (N m), HP and LP pressures (Pa), PM2 flow q2 (m^3/s); the first three
         with the ``sensor_bias`` offsets of ``p``."""
-        out = np.empty(k.N_OUTPUTS)
+        out = self._out
         k.output_vector(np.ascontiguousarray(state, dtype=np.float64), p, out)
         return {'speed': self.read('speed', out[k.OUT_SPEED] + p[k.E_BIAS_SPEED]),
                 'torque': self.read('torque', out[k.OUT_TA] + p[k.E_BIAS_TORQUE]),
