@@ -278,13 +278,12 @@ def read_recording(bag_dir) -> dict[str, np.ndarray]:
            'angle': np.array([js[s][0] for s in stamps]),
            'speed': np.array([js[s][1] for s in stamps]),
            'torque': np.array([js[s][2] for s in stamps])}
-    for key, topic, field in (('hp', mi.pressure('hp'), 'fluid_pressure'),):
-        arr = np.full(n, np.nan)
-        for _, _, msg in rec.messages(topic):
-            i = idx.get(stamp(msg))
-            if i is not None:
-                arr[i] = float(getattr(msg, field))
-        out[key] = arr
+    hp = np.full(n, np.nan)
+    for _, _, msg in rec.messages(mi.pressure('hp')):
+        i = idx.get(stamp(msg))
+        if i is not None:
+            hp[i] = float(msg.fluid_pressure)
+    out['hp'] = hp
     ref = np.full(n, np.nan)
     for _, _, msg in rec.messages(mi.reference):
         i = idx.get(stamp(msg))
