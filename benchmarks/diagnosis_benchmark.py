@@ -6,7 +6,8 @@ model stepped at the control rate and read through its sensor model, as the test
 diagnosed as ``hydro-identify diagnose`` diagnoses (the same Diagnoser, candidates, windows):
 
 * every effect of the machine's library hidden at its typical size, at the nominal transducer
-  noise and at three times it (``--noise``), over ``--seeds`` seeds. An effect that is
+  noise and at three times it (``--noise``; the pressure transducers' noise, and the drive's
+  speed and torque sensors' too), over ``--seeds`` seeds. An effect that is
   exactly a change of base parameters (its ``same_as``) counts as found when that parameter
   is re-calibrated to the true machine's value and no effect is named;
 * two effects hidden together;
@@ -86,6 +87,38 @@ def cylinder_record(true, seed: int, duration: float = 8.0):
         'chamber_b_pressure': np.asarray(run['pressure_chamber_b'])})
 
 
+def drive_record(true, seed: int, duration: float = 0.0):
+    """The pressure-coupling drive under its identification family's packaged schedule
+    (60.9 s: DCM steps, the speed grid, a coast-down, the accumulator phases, the break-away
+    ramps), the model and its sensors stepped at 500 Hz as the plant adapter steps them."""
+    from hydro_controllers.pressure_coupling_drive.identification import IdentificationExperiment
+    from hydro_msgs_py.domain import Measurement, Reference
+    from hydro_plants.pressure_coupling_drive.model import PressureCouplingDrive
+    from hydro_plants.pressure_coupling_drive.sensors import DriveSensors
+    period = 2e-3
+    m = PressureCouplingDrive(true, control_period=period)
+    m.reset()
+    sens = DriveSensors(true, seed=seed)
+    law = IdentificationExperiment()
+    n = int(round((duration or law.period) / period))
+    keys = ('velocity', 'force', 'hp_pressure', 'command_dcm_voltage', 'command_pump',
+            'command_brake_torque')
+    rec = {k: np.empty(n) for k in keys}
+    ref = Reference(0, [0.0], [0.0], [0.0], [0.0])
+    p = m.vector[0]
+    for k in range(n):
+        r = sens.measure(m.states[0], p)
+        meas = Measurement(k, [float(m.states[0, 0])], [r['speed']], [r['torque']],
+                           {'hp': r['hp_pressure'], 'lp': r['lp_pressure']})
+        u, pump, brake = law.update(k * period, meas, ref)
+        rec['velocity'][k], rec['force'][k] = r['speed'], r['torque']
+        rec['hp_pressure'][k] = r['hp_pressure']
+        rec['command_dcm_voltage'][k], rec['command_pump'][k] = u, pump
+        rec['command_brake_torque'][k] = brake
+        m.step_one(u, pump, brake)
+    return SimpleNamespace(period=period, t=np.arange(n) * period, values=rec)
+
+
 MACHINES = {
     'forestry_crane': {'record': crane_record, 'window': 2.5,
                        'two': [{'valve_deadzone': {'width': 0.08},
@@ -97,6 +130,13 @@ MACHINES = {
                                     'payload_mass': {'mass': 2.0}},
                                    {'external_leakage': {'conductance': 5e-11},
                                     'position_sensor': {'offset': 0.005}}]},
+    'pressure_coupling_drive': {'record': drive_record, 'window': 2.0,
+                                'noise': ('pressure_noise_std', 'speed_noise_std',
+                                          'torque_noise_std'),
+                                'two': [{'dcm_delay': {'delay': 0.02},
+                                         'brake_torque_offset': {'offset': 2.0}},
+                                        {'sensor_bias': {'torque': 1.0},
+                                         'volumetric_leakage': {'coefficient': 1.5e-12}}]},
 }
 
 
@@ -196,7 +236,8 @@ def cmd_set(args) -> int:
         for cat, hidden, recal, noise, seed in cases:
             true = nominal.with_effects(hidden) if hidden else nominal
             if noise != 1.0:
-                true = true.replace(pressure_noise_std=noise * true.pressure_noise_std)
+                true = true.replace(**{f: noise * getattr(true, f)
+                                       for f in cfg.get('noise', ('pressure_noise_std',))})
             uni = cfg['record'](true, seed)
             nom = model.with_values(nominal, {m: 0.8 * v for m, v in recal.items()}) \
                 if recal else nominal

@@ -8,7 +8,8 @@ node; the ROS node graph in lockstep records
   experiment/   the identification experiments (controller family ``identification``, all
                 three channels: DCM voltage steps for tau, Ksv and the dead-zone, the
                 steady-speed grid over displacement and pressure for the losses, a coast-down
-                for the friction, the accumulator's charge and draw; the recommended
+                for the friction, the accumulator's charge and draw, slow shaft-torque ramps
+                from rest for the static friction; the recommended
                 experiments for the paper's drive, Ahn, Ho & Do 2011);
   validation/   another manoeuvre: AFSMC on the sine reference with a 20 N m brake step;
 
@@ -37,8 +38,8 @@ MACHINE = 'pressure_coupling_drive'
 #: the "real" drive: identifiable parameters off the nominal file by these factors
 PERTURB = {'leakage': 1.4, 'loss_torque': 1.25, 'loss_viscous': 0.8, 'loss_torque_ratio': 1.2,
            'dcm_time_constant': 1.2, 'dcm_gain': 0.9, 'deadzone_positive': 1.3,
-           'deadzone_negative': 0.8, 'inertia': 1.1, 'coulomb': 1.3, 'viscous': 0.8,
-           'gas_volume': 0.9}
+           'deadzone_negative': 0.8, 'inertia': 1.1, 'coulomb': 1.3, 'static_friction': 1.5,
+           'viscous': 0.8, 'gas_volume': 0.9}
 VALIDATION_TRAJECTORY = {'type': 'speed_sine', 'offset': 500.0, 'amplitude': 300.0,
                          'frequency': 0.05, 'lead_in': 5.0, 'cycles': 2.0}
 
@@ -73,9 +74,9 @@ def main(argv=None) -> int:
                     help='name=factor,... applied to the packaged file for the "real" drive '
                          '(default: ' + ','.join(f'{k}={v:g}' for k, v in PERTURB.items())
                          + ')')
-    ap.add_argument('--duration', type=float, default=78.0,
-                    help='simulated seconds of the experiment recording (default 78: the '
-                         'packaged schedule twice)')
+    ap.add_argument('--duration', type=float, default=61.0,
+                    help='simulated seconds of the experiment recording (default 61: the '
+                         'packaged schedule once)')
     ap.add_argument('--seed', type=int, default=0, help='sensor-noise seed (default 0)')
     ap.add_argument('--domain-id', type=int, default=None,
                     help='ROS domain id (default: a free one per run)')

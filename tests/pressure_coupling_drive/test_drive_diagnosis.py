@@ -4,19 +4,19 @@ nothing on data of the nominal drive.
 
 "Measured" data: in-process records of the drive with the effect switched on (the model and
 the bench's sensors, 12-bit A/D and noise, stepped as the plant adapter steps them), under a
-23 s cut of the identification family's schedule (DCM steps, three grid points, a coast-down,
-the accumulator's charge, draw and regeneration), with the signals under the default topic
-map's names; the identification model's ``condition`` and ``simulator`` and the Diagnoser are
-those ``hydro-identify diagnose`` runs (2 s windows, no burn-in). The nominal model never has
-the effect.
+46 s cut of the identification family's schedule (DCM steps, three grid points, a coast-down,
+the accumulator's charge, draw and regeneration, the two break-away ramps from rest), with
+the signals under the default topic map's names; the identification model's ``condition``
+and ``simulator`` and the Diagnoser are those ``hydro-identify diagnose`` runs (2 s windows,
+no burn-in). The nominal model never has the effect.
 
-Cases run here (about 40 s each): two effects that are not a base-parameter change (the DCM
+Cases run here (about 20 s each): two effects that are not a base-parameter change (the DCM
 dead time and a torque-sensor offset: named first, size within 20 %, the gap at least halved),
 one that is (PM2's leakage: re-calibrated to the effect's size within 20 %), the null case and
 a miscalibrated group; with ``HYDRO_DRIVE_DIAGNOSIS_ALL=1`` also the brake offset, the speed and
-pressure sensor offsets, the other same_as effects and the other groups (17 cases in all).
-The Stribeck peak is not seen by this experiment (it acts below 0.05 rad/s, under the speed
-sensor's A/D step): its case is an expected failure.
+pressure sensor offsets, the other same_as effects (the Stribeck peak among them: seen where
+the flywheel breaks away on the torque ramps, since the rise itself acts below 0.05 rad/s,
+under the speed sensor's A/D step) and the other groups (18 cases in all).
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 
 from hydro_controllers.pressure_coupling_drive.identification import (IdentificationExperiment,
-                                                                       Segment)
+                                                                       Segment, break_away)
 from hydro_identification.diagnosis import Diagnoser
 from hydro_identification.models import ident_model
 from hydro_msgs_py.domain import Measurement, Reference
@@ -52,7 +52,7 @@ def schedule() -> list[Segment]:
           Segment(2.5, u=0.0, pump='on', label='accumulator_charge'),
           Segment(3.0, u=2.8, hold=80.0, pump='off', label='accumulator_draw'),
           Segment(1.6, u=-1.5, pump='off', label='regeneration')]
-    return s
+    return s + break_away()
 
 
 DURATION = sum(seg.duration for seg in schedule())
@@ -151,15 +151,12 @@ def _true_base(name: str, base: str, nominal) -> float:
     return v + d
 
 
-SAME_AS = sorted(n for n, e in LIB.items() if e.same_as and n != 'stribeck_friction')
+SAME_AS = sorted(n for n, e in LIB.items() if e.same_as)
 SAME_AS_HERE = ('volumetric_leakage',)
 
 
 @pytest.mark.parametrize('name', [n if n in SAME_AS_HERE or ALL else pytest.param(
-    n, marks=pytest.mark.skip(reason='HYDRO_DRIVE_DIAGNOSIS_ALL=1 runs it')) for n in SAME_AS]
-    + [pytest.param('stribeck_friction', marks=pytest.mark.xfail(
-        reason='acts below 0.05 rad/s, under the speed sensor A/D step', strict=True)
-        if ALL else pytest.mark.skip(reason='HYDRO_DRIVE_DIAGNOSIS_ALL=1 runs it'))])
+    n, marks=pytest.mark.skip(reason='HYDRO_DRIVE_DIAGNOSIS_ALL=1 runs it')) for n in SAME_AS])
 def test_an_effect_that_is_a_base_parameter_change_is_recalibrated_and_said_so(name):
     e = LIB[name]
     nominal = load_drive_params()

@@ -33,8 +33,8 @@ PERIOD = 2e-3
 # the true drive: each fitted parameter off the nominal file by this factor
 FACTORS = {'leakage': 1.4, 'loss_torque': 0.8, 'loss_viscous': 1.25, 'loss_torque_ratio': 0.85,
            'dcm_time_constant': 1.2, 'dcm_gain': 0.9, 'deadzone_positive': 1.2,
-           'deadzone_negative': 0.8, 'inertia': 1.1, 'coulomb': 1.2, 'viscous': 0.85,
-           'gas_volume': 0.9}
+           'deadzone_negative': 0.8, 'inertia': 1.1, 'coulomb': 1.2, 'static_friction': 1.4,
+           'viscous': 0.85, 'gas_volume': 0.9}
 SIGNALS = ('position', 'velocity', 'force', 'hp_pressure', 'lp_pressure', 'command_dcm_voltage',
            'command_pump', 'command_brake_torque', 'torque')
 
@@ -95,7 +95,7 @@ def true(nominal):
 
 @pytest.fixture(scope='module')
 def fitted(nominal, true):
-    """The output-error fit of every default parameter on one schedule (38.9 s)."""
+    """The output-error fit of every default parameter on one schedule (60.9 s)."""
     uni = drive_record(true, default_schedule_period(), seed=1)
     cond = MODEL.condition(uni, nominal)
     sim = MODEL.simulator(nominal, cond, PERIOD, 2.0)
@@ -185,3 +185,37 @@ def test_a_segment_holds_its_speed_with_the_brake():
     law = IdentificationExperiment([Segment(5.0, u=2.0, hold=60.0)])
     assert law.commands(0.0, 50.0, 140e5)[2] == 0.0
     assert law.commands(0.0, 64.0, 140e5)[2] == pytest.approx(20.0)
+
+
+def test_the_break_away_ramps_hold_the_flywheel_at_rest_then_follow_the_shaft_torque(tmp_path):
+    """The schedule's break-away segments: braked to rest, the voltage found by integral
+    action makes the measured shaft torque follow its ramp (whatever the dead-zone: a drive
+    with twice the nominal one), the flywheel starts from rest and moves each way; a larger
+    static friction Ts holds it at rest longer."""
+    from hydro_controllers.pressure_coupling_drive.identification import Segment, break_away
+    nominal = load_drive_params()
+    segs = [Segment(2.0, u=0.0, brake=80.0, label='stop')] + break_away()
+    ends = np.cumsum([s.duration for s in segs])
+    starts = {}
+    for ts in (1.5, 4.0):
+        true = MODEL.with_values(nominal, {'static_friction': ts, 'deadzone_positive': 0.6,
+                                           'deadzone_negative': -0.6})
+        uni = drive_record(true, float(ends[-1]), seed=3,
+                           law=IdentificationExperiment(segs))
+        v, torque = uni.values['velocity'], uni.values['force']
+        for i in (2, 4):                          # the forward and the backward ramp
+            k0, k1 = int(ends[i - 1] / PERIOD), int(ends[i] / PERIOD) - 1
+            sign = 1.0 if segs[i].torque_end > 0 else -1.0
+            assert abs(v[k0 + 5]) < 0.2, v[k0 + 5]                  # starts from rest
+            tail = torque[k1 - 50:k1].mean()                       # the ramp followed
+            assert tail == pytest.approx(segs[i].torque_end, abs=0.6), tail
+            assert sign * v[k1] > 1.0, v[k1]                       # and it broke away
+            moving = np.nonzero(sign * v[k0:k1] > 0.5)[0]
+            starts[(ts, i)] = moving[0] * PERIOD
+    for i in (2, 4):
+        assert starts[(4.0, i)] > starts[(1.5, i)] + 1.0, starts
+    bad = tmp_path / 'both.yaml'
+    bad.write_text('family: identification\nschedule:\n'
+                   '  - {duration: 2, u: 0.2, u_end: 0.4, torque_end: 3}\n')
+    with pytest.raises(ValueError, match='exclude each other'):
+        load_config('identification', bad)

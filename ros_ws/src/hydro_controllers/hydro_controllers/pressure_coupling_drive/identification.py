@@ -16,9 +16,12 @@ recommended identification of the drive):
   Ti - T_meas = Tloss = T0 + Cv |w| + Cf |Ti| and the pressure fall gives Qloss = Cs dp
   (eqs. (3)-(6));
 * **coast-down** at beta = 0 (``u`` = 0, no brake): J w' = -Tfr - Tloss of eqs. (10)-(11), for
-  C, Tc (and, as the flywheel stops, Ts and a);
+  C, Tc;
 * **accumulator** (P1 forced on, then off with PM2 drawing): ps against the integrated flow
-  q1 - q2 gives V0 and n of eq. (8).
+  q1 - q2 gives V0 and n of eq. (8);
+* **break-away** (the flywheel braked to rest, then a slow ramp of the measured shaft torque, both
+  ways):
+  the torque at which it starts moving is Ts plus PM2's loss torque, eq. (10).
 
 Each segment of the schedule sets ``u`` (V), the brake (a torque, or ``hold`` a speed target
 by brake feedback) and the pump (``on``, ``off`` or ``band``: on below ``pressure_low``, off
@@ -46,12 +49,18 @@ SECTIONS = ('family', 'machine', 'description', 'safety', 'schedule')
 
 @dataclass(frozen=True)
 class Segment:
-    """One experiment step: ``duration`` s of DCM voltage ``u`` (V), brake torque ``brake``
-    (N m) or, with ``hold`` > 0, the brake holding the speed at ``hold`` rad/s, and the pump
-    ``pump`` (one of :data:`PUMP_MODES`)."""
+    """One experiment step: ``duration`` s of DCM voltage ``u`` (V; with ``u_end`` set, a
+    ramp from ``u`` to ``u_end`` over the segment; with ``torque_end`` set, the voltage
+    starts at ``u`` and follows, by integral action on the torque sensor, a ramp of the
+    measured shaft torque from ``torque`` to ``torque_end`` N m over the segment), brake
+    torque ``brake`` (N m) or, with ``hold`` > 0, the brake holding the speed at ``hold``
+    rad/s, and the pump ``pump`` (one of :data:`PUMP_MODES`)."""
 
     duration: float
     u: float = 0.0
+    u_end: float | None = None
+    torque: float = 0.0
+    torque_end: float | None = None
     brake: float = 0.0
     hold: float = 0.0
     pump: str = 'band'
@@ -69,11 +78,13 @@ class Safety:
     pressure_high: float = 175e5        # Pa: and off above
     pressure_min: float = 105e5         # Pa: the pump forced on below
     pressure_max: float = 190e5         # Pa: the pump forced off above
+    torque_gain: float = 0.1            # V per N m s: integral gain of a shaft-torque ramp
+    voltage_limit: float = 3.4          # V: the ramp's voltage bound (full displacement)
 
 
 def default_schedule() -> tuple[Segment, ...]:
-    """The packaged schedule (38.9 s): DCM steps, the steady-speed grid, a coast-down and the
-    accumulator phases (the same as ``params/identification.yaml``)."""
+    """The packaged schedule (60.9 s): DCM steps, the steady-speed grid, a coast-down, the
+    accumulator phases and a break-away from rest (the same as ``params/identification.yaml``)."""
     s = []
     # DCM steps, speed held near 30 rad/s by the brake: inside the dead-zone, then up, down,
     # reversed
@@ -89,7 +100,21 @@ def default_schedule() -> tuple[Segment, ...]:
     s.append(Segment(2.5, u=0.0, pump='on', label='accumulator_charge'))
     s.append(Segment(3.0, u=2.8, hold=80.0, pump='off', label='accumulator_draw'))
     s.append(Segment(1.6, u=-1.5, pump='off', label='regeneration'))
+    s += break_away()
     return tuple(s)
+
+
+def break_away() -> list[Segment]:
+    """The flywheel braked to rest, then a slow ramp of the shaft torque from rest (0 to 5 N m
+    over 8 s, 0.63 N m/s, the voltage found by integral action on the torque sensor whatever
+    the dead-zone), braked to rest again and the same ramp backwards (22 s): the flywheel
+    breaks away where the torque passes the static friction Ts plus PM2's loss torque,
+    eq. (10); a larger Ts holds it at rest longer, a gap of speed that grows with the time
+    held (the Stribeck rise itself acts below one A/D step of the speed)."""
+    return [Segment(4.5, u=0.0, brake=80.0, label='stop'),
+            Segment(8.0, u=0.25, torque=0.0, torque_end=5.0, label='break_away'),
+            Segment(1.5, u=0.0, brake=80.0, label='stop'),
+            Segment(8.0, u=-0.25, torque=0.0, torque_end=-5.0, label='break_away')]
 
 
 class IdentificationExperiment:
@@ -120,20 +145,51 @@ class IdentificationExperiment:
     def reset(self) -> None:
         self._pump = 1.0
         self._index = 0
+        self._u = math.nan              # the integrator of a shaft-torque ramp
+        self._t = math.nan
 
     def segment(self, t: float) -> tuple[int, Segment]:
         """The segment active at ``t`` (the schedule repeats)."""
+        i, seg, _ = self._locate(t)
+        return i, seg
+
+    def _locate(self, t: float) -> tuple[int, Segment, float]:
         tau = t % self.period
         for i, seg in enumerate(self.schedule):
             if tau < seg.duration:
-                return i, seg
+                return i, seg, tau
             tau -= seg.duration
-        return len(self.schedule) - 1, self.schedule[-1]
+        last = self.schedule[-1]
+        return len(self.schedule) - 1, last, last.duration
 
-    def commands(self, t: float, speed: float, hp: float) -> tuple[float, float, float]:
+    def voltage(self, t: float, torque: float = math.nan) -> float:
+        """The DCM voltage of the schedule at ``t`` (V): the segment's ``u``, its ramp, or
+        the integral action of its shaft-torque ramp on the measured ``torque`` (N m; called
+        once a period, in time order)."""
+        i, seg, tau = self._locate(t)
+        if seg.torque_end is not None:
+            first = i != self._index or not math.isfinite(self._u) or not t > self._t
+            if first:
+                self._u = seg.u
+            elif math.isfinite(torque):
+                target = seg.torque + (seg.torque_end - seg.torque) * min(
+                    tau / seg.duration, 1.0)
+                limit = self.safety.voltage_limit
+                self._u = min(max(self._u + self.safety.torque_gain * (target - torque)
+                                  * (t - self._t), -limit), limit)
+            self._t = t
+            return self._u
+        self._u = math.nan
+        if seg.u_end is None:
+            return seg.u
+        return seg.u + (seg.u_end - seg.u) * min(tau / seg.duration, 1.0)
+
+    def commands(self, t: float, speed: float, hp: float,
+                 torque: float = math.nan) -> tuple[float, float, float]:
         """(DCM voltage V, pump 0/1, brake torque N m >= 0) at ``t`` for the measured speed
-        (rad/s) and HP pressure (Pa)."""
+        (rad/s), HP pressure (Pa) and shaft torque (N m)."""
         sf = self.safety
+        u = self.voltage(t, torque)
         self._index, seg = self.segment(t)
         w = abs(speed) if math.isfinite(speed) else 0.0
         brake = seg.brake
@@ -158,12 +214,13 @@ class IdentificationExperiment:
             elif hp <= sf.pressure_min:
                 pump = 1.0
         self._pump = pump
-        return seg.u, pump, brake
+        return u, pump, brake
 
     def update(self, t: float, meas: Measurement, ref: Reference) -> list[float]:
         speed = meas.velocity[0] if meas.velocity else 0.0
         hp = meas.pressures.get('hp', math.nan)
-        u, pump, brake = self.commands(t, speed, hp)
+        torque = meas.effort[0] if meas.effort else math.nan
+        u, pump, brake = self.commands(t, speed, hp, torque)
         values = {'dcm_voltage': u, 'pump': pump, 'brake_torque': brake}
         return [values[c] for c in self.channels]
 
@@ -189,8 +246,8 @@ def _float(d: dict, key: str, where: str, errors: list[str], default: float,
 
 def load_config(family: str, path: Path, overrides: dict[str, Any] | None = None) -> dict:
     """Read and validate an identification file (every problem in one ValueError): ``safety``
-    (the :class:`Safety` fields) and ``schedule`` (a list of segments ``{duration, u, brake,
-    hold, pump, label}``; none: the default schedule)."""
+    (the :class:`Safety` fields) and ``schedule`` (a list of segments ``{duration, u, u_end,
+    torque, torque_end, brake, hold, pump, label}``; none: the default schedule)."""
     from hydro_controllers.registry import read_controller_file
     if family != FAMILY:
         raise ValueError(f'unknown controller family {family!r} here; this module is the '
@@ -228,7 +285,13 @@ def load_config(family: str, path: Path, overrides: dict[str, Any] | None = None
             dur = _float(seg, 'duration', where, errors, 1.0, 0.0)
             if dur <= 0.0:
                 errors.append(f'{where}.duration: must be > 0 s')
+            ends = {k: (_float(seg, k, where, errors, 0.0) if seg.get(k) is not None
+                        else None) for k in ('u_end', 'torque_end')}
+            if ends['u_end'] is not None and ends['torque_end'] is not None:
+                errors.append(f'{where}: u_end (a voltage ramp) and torque_end (a shaft-torque '
+                              'ramp) exclude each other')
             schedule.append({'duration': dur, 'u': _float(seg, 'u', where, errors, 0.0),
+                             'torque': _float(seg, 'torque', where, errors, 0.0), **ends,
                              'brake': _float(seg, 'brake', where, errors, 0.0, 0.0),
                              'hold': _float(seg, 'hold', where, errors, 0.0, 0.0),
                              'pump': pump, 'label': str(seg.get('label', ''))})

@@ -27,8 +27,10 @@ alike (``shift_input`` of the numbers).
 What the recordings cannot separate (so neither a fit nor a re-calibration should move both):
 Ksv and the dead-zone slope m enter eq. (7) only as their product; the precharge p0 and the
 gas volume V0 enter the HP pressure of eq. (8) only as V0 p0^(1/n) while the accumulator holds
-gas (the precharge is not identifiable, the gas volume is); Ts and the Stribeck speed a act
-only below a few a = 0.05 rad/s, under the speed sensor's A/D step of 0.153 rad/s.
+gas (the precharge is not identifiable, the gas volume is); the Stribeck speed a acts only
+below a few a = 0.05 rad/s, under the speed sensor's A/D step of 0.153 rad/s (the static
+friction Ts is seen where the flywheel breaks away from rest: the identification schedule's
+slow shaft-torque ramps).
 """
 from __future__ import annotations
 

@@ -73,7 +73,7 @@ EFFECTS: tuple[Effect, ...] = (
         same_as=('coulomb',)),
     Effect(
         'stribeck_friction', 'flywheel (break-away friction of the shaft at rest)',
-        (_p('stribeck_friction', 'peak', 'N m', 0.0, (0.0, 10.0), 1.5,
+        (_p('stribeck_friction', 'peak', 'N m', 0.0, (0.0, 10.0), 2.5,
             'extra static (break-away) friction torque above the present Ts',
             # 0.1 N m: held for the 0.5 s of a slow torque ramp through break-away it is
             # 0.02 rad/s of speed, the noise of the speed sensor
@@ -82,8 +82,11 @@ EFFECTS: tuple[Effect, ...] = (
         'Tc over the Stribeck speed a. Armstrong-Helouvry et al. (1994). Exactly a change of '
         'the base entry static_friction (same_as).',
         'only near zero speed (|w| below a few a = 0.05 rad/s, under the speed sensor\'s A/D '
-        'step): a flywheel at rest breaks away later on a slow torque ramp and stops earlier '
-        'at the end of a coast-down; nothing at speed.',
+        'step): a flywheel at rest breaks away later on a slow torque ramp (the identification '
+        'schedule\'s break-away segments) and stops earlier at the end of a coast-down; '
+        'nothing at speed. On the packaged schedule a rise of 2.5 N m halves the speed gap; '
+        'one of 1.5 N m is significant but changes the gap by a fifth, below the practical '
+        'threshold, and is not reported.',
         same_as=('static_friction',)),
     Effect(
         'viscous_friction', 'flywheel (bearings and windage)',

@@ -97,7 +97,7 @@ _VECTOR_ENTRIES = (
               group='friction'),
     Parameter('static_friction', 'flywheel.static', 'N m', 1.5, NONNEGATIVE,
               'Ts of eq. (10), break-away level of the Stribeck curve [A]',
-              identifiable=True, group='friction'),
+              search=(0.7, 3.0), identifiable=True, group='friction'),
     Parameter('stribeck_speed', 'flywheel.stribeck_speed', 'rad/s', 0.05, POSITIVE,
               'a of eq. (10) [A: the paper\'s 0.001-0.01 "m/s" is a linear speed]',
               identifiable=True, group='friction'),
