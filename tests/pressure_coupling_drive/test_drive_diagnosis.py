@@ -102,9 +102,14 @@ def ranking(res):
 
 
 def shrank(res) -> bool:
+    """Some signal's gap at least halved: over the record, or where the named effect (or the
+    re-calibration) acts (the diagnosis' rule; the break-away or the moments a pressure
+    matters are a part of the record)."""
     before, after = res['gap_before'], res['gap_after']
-    k = max(before, key=lambda s: before[s] / max(after[s], 1e-12))
-    return after[k] <= 0.5 * before[k]
+    if any(after[s] <= 0.5 * before[s] for s in before):
+        return True
+    return any(g1 <= 0.5 * g0 for c in res['effects'] + res['recalibrations']
+               for g0, g1 in c.gap_where_acts.values())
 
 
 NAMED = [('dcm_delay', {}), ('sensor_bias', {'torque': 1.0}), ('brake_torque_offset', {}),

@@ -119,18 +119,21 @@ def test_each_effect_changes_the_motion(nominal, name):
     assert not np.array_equal(run(on), run(nominal))
 
 
-ADDITIVE = {'coulomb_friction': 'coulomb', 'stribeck_friction': 'static_friction',
-            'viscous_friction': 'viscous', 'volumetric_leakage': 'leakage',
-            'torque_loss': 'loss_torque'}
+ADDITIVE = {'coulomb_friction': ('coulomb', 'static_friction'),
+            'stribeck_friction': ('static_friction',), 'viscous_friction': ('viscous',),
+            'volumetric_leakage': ('leakage',), 'torque_loss': ('loss_torque',)}
 
 
 @pytest.mark.parametrize('name', sorted(ADDITIVE))
 def test_an_extra_amount_is_exactly_the_base_change(nominal, name):
+    """(a Coulomb rise lifts the break-away level with it: Tc and Ts by the same amount, so
+    the re-calibrated file keeps Tc <= Ts)"""
     e = LIB[name]
-    assert e.same_as == (ADDITIVE[name],)
-    base = ADDITIVE[name]
+    assert e.same_as == ADDITIVE[name]
     on = with_effect(nominal, name, **{e.size.name: e.size.typical})
-    changed = nominal.replace(**{base: getattr(nominal, base) + e.size.typical})
+    changed = nominal.replace(**{b: getattr(nominal, b) + e.size.typical
+                                 for b in ADDITIVE[name]})
+    assert not changed.problems()
     assert np.array_equal(run(on), run(changed))
 
 

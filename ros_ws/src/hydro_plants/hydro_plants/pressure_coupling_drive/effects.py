@@ -6,8 +6,8 @@ Ho & Do, "Investigation of speed control of a pressure coupling energy saving hy
 system", FPM 2011, seed 003, eqs. (1)-(11), (14); state ``[theta, w, beta, V_gas, pump, ...]``),
 extra amounts added to the base entries of the flat vector:
 
-* flywheel friction, eq. (10): ``coulomb_friction`` (+Tc), ``stribeck_friction`` (+Ts, the
-  break-away level), ``viscous_friction`` (+C);
+* flywheel friction, eq. (10): ``coulomb_friction`` (+Tc, and Ts with it: the level at every
+  speed), ``stribeck_friction`` (+Ts, the break-away level), ``viscous_friction`` (+C);
 * the secondary unit PM2, eqs. (3)-(6): ``volumetric_leakage`` (+Cs), ``torque_loss`` (+T0);
 * the displacement control mechanism, eqs. (7), (14): ``dcm_deadzone`` (bp + w, bn - w),
   ``dcm_delay`` (a dead time of the DCM voltage ahead of the dead-zone);
@@ -64,13 +64,16 @@ EFFECTS: tuple[Effect, ...] = (
             # 0.05 N m over a 10 s coast-down changes the speed by 0.2 rad/s, about one
             # A/D step of the speed sensor
             resolution=0.05),),
-        'Coulomb friction: Tc + dTc in eq. (10) of Ahn et al. 2011 (Tfr = [Tc + (Ts - Tc) '
-        'exp(-|w|/a)] sgn w + C w) wherever Tc is used. Olsson et al. (1998). Exactly a change '
-        'of the base entry coulomb (same_as).',
+        'Coulomb friction: Tc + dTc and Ts + dTc in eq. (10) of Ahn et al. 2011 (Tfr = [Tc + '
+        '(Ts - Tc) exp(-|w|/a)] sgn w + C w): the friction level rises at every speed, the '
+        'break-away included (worn seals or bearings; a Coulomb level above the static one '
+        'is no friction curve a parameter file accepts). Olsson et al. (1998). Exactly a '
+        'change of the base entries coulomb and static_friction (same_as).',
         'a constant torque deficit opposing the rotation: the flywheel accelerates less and '
-        'coasts down faster than the model by dTc / J, at every speed; the shaft torque (PM2 '
-        'side) is as in the model for the same displacement and pressure.',
-        same_as=('coulomb',)),
+        'coasts down faster than the model by dTc / J, at every speed, and breaks away later; '
+        'the shaft torque (PM2 side) is as in the model for the same displacement and '
+        'pressure.',
+        same_as=('coulomb', 'static_friction')),
     Effect(
         'stribeck_friction', 'flywheel (break-away friction of the shaft at rest)',
         (_p('stribeck_friction', 'peak', 'N m', 0.0, (0.0, 10.0), 2.5,

@@ -213,7 +213,7 @@ def friction_torque(w, p):
     """Tfr of Ahn et al. 2011, eq. (10): [Tc + (Ts - Tc) exp(-|w|/a)] sgn(w) + C w, with the smooth
     signum."""
     tc = p[TC] + p[E_COULOMB]
-    ts = p[TS] + p[E_STATIC]
+    ts = p[TS] + p[E_STATIC] + p[E_COULOMB]    # a Coulomb rise lifts the break-away level too
     level = tc + (ts - tc) * math.exp(-abs(w) / p[ASTR])
     return level * smooth_sign(w, p) + (p[CVISC] + p[E_VISCOUS]) * w
 
