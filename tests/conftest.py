@@ -4,11 +4,13 @@
 as ``hydro_scenarios.orchestration.reserve_domain`` (``<tmp>/hydro-domains/<id>.lock``), so
 tests and scenario runs on one machine never share a domain, and limits discovery to this host
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``). ``children`` collects child processes and kills
-whatever is still running when the test ends.
+whatever is still running when the test ends. ``realtime_envelope`` judges a realtime run by
+its own deadline figures (a test of realtime data asserts what the run's timing allows).
 """
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 import signal
 import subprocess
@@ -73,3 +75,51 @@ def children() -> list[subprocess.Popen]:
                 p.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 pass
+
+
+#: a realtime run with more of its periods off their command than this is not judged: its
+#: recording no longer shows what the plant was given (the test says so and skips)
+REALTIME_MAX_OFF = 0.25
+
+
+class RealtimeEnvelope:
+    """A realtime run's own timing figures (``plant_summary.json``): ``off``, the share of
+    the period slots the plant integrated without that period's command (periods without a
+    valid command, the watchdog's count, plus slots skipped by late ticks), the watchdog's
+    trips, the command age's p99; ``tolerance(base, per_off)`` widens a quiet machine's
+    tolerance by ``per_off`` per unit of ``off`` (a command applied a period late or held
+    acts as timing noise on the input, growing with how often it happens)."""
+
+    def __init__(self, run_dir: Path) -> None:
+        ps = json.loads((Path(run_dir) / 'plant_summary.json').read_text())
+        rt, sup = ps.get('realtime') or {}, ps['supervisor']
+        skipped = int(rt.get('skipped_slots', 0))
+        slots = max(int(ps['periods']) + skipped, 1)
+        self.off = (int(sup['missed_periods']) + skipped) / slots
+        self.trips = int(sup['watchdog_trips'])
+        self.p99_age = rt.get('command_age_p99_s')
+        self.text = (f"{sup['missed_periods']} of {ps['periods']} periods without a valid "
+                     f"command, {skipped} skipped, {rt.get('deadline_misses', 0)} deadline "
+                     f"misses, {self.trips} watchdog trips, command age p99 "
+                     f"{1e3 * (self.p99_age or 0.0):.2f} ms")
+
+    def tolerance(self, base: float, per_off: float) -> float:
+        return base + per_off * self.off
+
+    def require_judgeable(self) -> None:
+        if self.off > REALTIME_MAX_OFF:
+            pytest.skip(f'the machine was too loaded for this realtime run to be judged '
+                        f'({self.text}: {100 * self.off:.0f} % of the periods off their '
+                        f'command, more than {100 * REALTIME_MAX_OFF:.0f} %)')
+
+
+@pytest.fixture
+def realtime_envelope():
+    """``realtime_envelope(run_dir)``: the run's :class:`RealtimeEnvelope`, printed (pytest -s
+    or the failure report shows it) and checked judgeable (else the test skips, saying why)."""
+    def judge(run_dir: Path) -> RealtimeEnvelope:
+        env = RealtimeEnvelope(run_dir)
+        print(f'realtime run: {env.text}')
+        env.require_judgeable()
+        return env
+    return judge

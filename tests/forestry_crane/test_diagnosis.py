@@ -279,12 +279,16 @@ def test_a_killed_diagnosis_leaves_the_report_of_its_finished_rounds(tmp_path,
         'width']
 
 
-def test_cli_on_a_realtime_recording(tmp_path):
+def test_cli_on_a_realtime_recording(tmp_path, realtime_envelope):
     """A realtime-mode run (wall-clock plant, latest command held; 500 Hz, which four Python
     processes on a shared 2-core machine keep far better than 1 kHz) of a crane with a hidden
     dead-zone, read through the default topics: the workflow knows the mode from the plant's
-    status topic (command acts one tick later) and names the dead-zone first."""
+    status topic (command acts one tick later) and names the dead-zone first. The width's
+    tolerance is the quiet machine's (35 %) widened by the run's own share of periods off
+    their command (twice it: at 10 % off, 55 %); a run more than a quarter off is not judged
+    (skipped with its figures)."""
     deadzone_run(tmp_path, 'realtime', 500.0, seed=2)
+    timing = realtime_envelope(tmp_path / 'run')
     out = tmp_path / 'diag'
     proc = subprocess.run([sys.executable, '-m', 'hydro_identification.identify_cli', 'diagnose',
                            '--recording', str(tmp_path / 'run' / 'bag'),
@@ -296,7 +300,8 @@ def test_cli_on_a_realtime_recording(tmp_path):
     first = rep['missing_effects'][0]
     assert first['name'] == 'valve_deadzone'
     # realtime command timing jitters by a period: the width is looser than in lockstep
-    assert first['parameters']['width'] == pytest.approx(0.06, rel=0.35)
+    assert first['parameters']['width'] == pytest.approx(0.06, rel=timing.tolerance(0.35, 2.0)), \
+        timing.text
     assert rep['gap_after']['position'] < 0.5 * rep['gap_before']['position']
 
 

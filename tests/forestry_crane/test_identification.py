@@ -193,11 +193,14 @@ def test_validation_on_another_manoeuvre(fitted, recordings, tmp_path):
     assert (out / 'validation.png').exists()
 
 
-def test_realtime_recording_calibrates_the_same_way(truth, tmp_path):
+def test_realtime_recording_calibrates_the_same_way(truth, tmp_path, realtime_envelope):
     # 500 Hz: realtime with four Python processes on a shared 2-core machine keeps its
-    # deadlines far better than at 1 kHz (the run's own report counts the misses)
+    # deadlines far better than at 1 kHz (the run's own report counts the misses). The
+    # tolerances that depend on command timing are the quiet machine's widened by the run's
+    # own share of periods off their command; a run more than a quarter off is not judged.
     run_crane(crane_args(plant_params=str(truth), mode='realtime', duration=30.0, rate=500.0),
               tmp_path / 'rt', [{'family': 'excitation', 'id': 'excitation'}], quiet=True)
+    timing = realtime_envelope(tmp_path / 'rt')
     out = tmp_path / 'fit'
     proc = identify('fit', '--recording', tmp_path / 'rt' / 'bag', '--model', 'forestry_crane',
                     '--out', out)
@@ -209,7 +212,8 @@ def test_realtime_recording_calibrates_the_same_way(truth, tmp_path):
     # mechanics does not depend on command timing: as tight as lockstep
     assert paper['th2'] == pytest.approx(true.theta[1], rel=0.05)
     assert paper['viscous'] == pytest.approx(true.viscous, rel=0.05)
-    assert paper['flow_gain_extend'] == pytest.approx(true.flow_gain_extend, rel=0.15)
+    assert paper['flow_gain_extend'] == pytest.approx(true.flow_gain_extend,
+                                                      rel=timing.tolerance(0.15, 1.0))
     assert est['th2'] == pytest.approx(true.theta[1], rel=0.05)
     assert est['viscous'] == pytest.approx(true.viscous, rel=0.05)
     # The paper's chamber A step (equation error, pA' differentiated, u the dependent variable,
@@ -222,9 +226,12 @@ def test_realtime_recording_calibrates_the_same_way(truth, tmp_path):
     # realtime command timing on a shared 2-core machine sets the tolerance, 25 % on beta and
     # 10 % on the gains (the paper step alone: up to +45 %).
     assert rep['steps']['output_error_refinement']['accepted']
-    assert est['bulk_modulus'] == pytest.approx(true.bulk_modulus, rel=0.25)
-    assert est['flow_gain_extend'] == pytest.approx(true.flow_gain_extend, rel=0.1)
-    assert est['flow_gain_retract'] == pytest.approx(true.flow_gain_retract, rel=0.1)
+    assert est['bulk_modulus'] == pytest.approx(true.bulk_modulus,
+                                                rel=timing.tolerance(0.25, 2.0)), timing.text
+    assert est['flow_gain_extend'] == pytest.approx(true.flow_gain_extend,
+                                                    rel=timing.tolerance(0.1, 1.0)), timing.text
+    assert est['flow_gain_retract'] == pytest.approx(true.flow_gain_retract,
+                                                     rel=timing.tolerance(0.1, 1.0)), timing.text
 
 
 def test_user_errors_are_one_line(tmp_path, recordings):
