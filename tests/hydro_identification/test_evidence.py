@@ -56,13 +56,13 @@ def record(seed: int, extra: dict | None = None, noise: float = 0.05, ar: float 
     return u, y + e
 
 
-def diagnoser(u, y, **kw) -> Diagnoser:
+def diagnoser(u, y) -> Diagnoser:
     base = np.array([1.0, 0.0, 0.0, 0.0])
     # the window simulated from one step before its first compared sample
     sim = WindowSimulator(lambda x0, uu, tau, p, dt, ns: kernel(x0, uu, tau, p, dt, ns)[:, 1:],
                           base, INDEX, np.zeros((len(u), 1)), u, PERIOD, 1,
                           {'y': lambda s: s[..., 0]}, WINDOW_S)
-    return Diagnoser(sim, {'y': y}, u, np.gradient(u), screen_windows=0, **kw)
+    return Diagnoser(sim, {'y': y}, u, np.gradient(u), screen_windows=0)
 
 
 def candidate(name: str) -> Candidate:
@@ -125,49 +125,3 @@ def test_a_real_term_is_still_found_and_the_run_names_nothing_else(name, size):
     res = dg.run([candidate(n) for n in ('offset', 'square', 'lag')], max_effects=3)
     assert [c.name for c in res['effects']] == [name], res['rounds'][-1]['ranking']
     assert res['effects'][0].values[0] == pytest.approx(size, rel=0.2)
-
-
-def test_a_fitted_noise_halves_the_gap_nowhere(null_stats):
-    """Where a candidate "acts" on null data (the windows holding most of its reduction of the
-    residual), its gap falls by a few per cent: the local half-gap rule is no way around the
-    evidence."""
-    for seed in range(10):
-        dg = diagnoser(*record(seed))
-        r0 = dg.residuals([], np.zeros((1, 0)))[0]
-        for name in NAMES:
-            c = candidate(name)
-            dg.fit_candidate(c)
-            r1 = dg.residuals(c.fields, np.array([c.values]))[0]
-            (g0, g1), = dg.local_gaps(r0, r1)
-            assert g1 > 0.8 * g0, (seed, name, g0, g1)
-
-
-def test_an_effect_living_in_a_few_windows_is_judged_where_it_acts():
-    """A term that acts in 3 of 16 windows (the command is zero elsewhere, as a break-away
-    ramp from rest is a small part of an experiment): the record's gap falls by less than half
-    (the other windows hold the noise), the gap where it acts falls by far more, and the run
-    names it with its size (the absolute-gain branch of the rule off: the halving is tested)."""
-    rng = np.random.default_rng(11)
-    t = np.arange(N) * PERIOD
-    win = int(WINDOW_S / PERIOD)
-    busy = np.isin(np.arange(N) // win, (2, 7, 12))
-    u = np.where(busy, np.sin(2 * math.pi * 0.7 * t) + 0.6, 0.0)
-    size = 0.08
-    y = u + size * u * u + rng.normal(0.0, 0.05, N)
-    dg = diagnoser(u, y, min_gain=1.0)
-    r0 = dg.residuals([], np.zeros((1, 0)))[0]
-    c = candidate('square')
-    dg.fit_candidate(c)
-    r1 = dg.residuals(c.fields, np.array([c.values]))[0]
-    base, ssr = dg.ssr_signals(r0), dg.ssr_signals(r1)
-    n = len(dg.u)
-    assert math.sqrt(ssr[0] / n) > 0.5 * math.sqrt(base[0] / n)     # the record: not halved
-    assert not dg.improves(base, ssr)
-    (g0, g1), = dg.local_gaps(r0, r1)
-    assert g1 < 0.5 * g0, (g0, g1)
-    assert dg.improves(base, ssr, local=dg.local_gaps(r0, r1))
-    res = dg.run([candidate(k) for k in NAMES], max_effects=3)
-    assert [e.name for e in res['effects']] == ['square'], res['rounds'][-1]['ranking']
-    assert res['effects'][0].values[0] == pytest.approx(size, rel=0.2)
-    acts = res['effects'][0].gap_where_acts['y']
-    assert acts[1] < 0.5 * acts[0]

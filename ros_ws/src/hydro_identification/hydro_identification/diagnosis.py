@@ -30,11 +30,7 @@ The workflow, on a recording and a nominal model:
    against the command) is reported beside each candidate;
 3. name the best-supported candidate, where it acts and its size in physical units, when
    - its evidence passes ``min_delta_bic`` (10: "very strong" in Kass & Raftery's scale) and
-     the gap (NRMSE) of at least one signal falls by ``min_gain`` (0.005) or to half, over the
-     record or where the candidate acts (:meth:`Diagnoser.local_gaps`: the fewest windows that
-     hold :data:`ACTS_SHARE` of its reduction of that signal's residual; an effect of the
-     break-away from rest, or of the moments a pressure matters, is judged where it shows,
-     and a longer record with more of other manoeuvres does not hide it);
+     the gap (NRMSE) of at least one signal falls by ``min_gain`` (0.005) or to half;
    - it is an effect that beats every re-calibration by :data:`RECALIBRATION_MARGIN`; a
      re-calibration that explains the data as well wins: a model whose parameters are
      merely off is re-calibrated, never augmented;
@@ -61,8 +57,6 @@ from scipy.optimize import least_squares
 
 #: candidates whose BIC differ by less than this are reported as indistinguishable
 AMBIGUOUS_DELTA_BIC = 2.0
-#: "where a candidate acts": the fewest windows holding this share of its SSR reduction
-ACTS_SHARE = 0.8
 #: how many leading candidates of a round are refined by the evidence's likelihood
 REWEIGH_TOP = 2
 #: an effect is named only when it beats every re-calibration of base parameters by this
@@ -117,8 +111,6 @@ class Candidate:
     alternatives: list[str] = field(default_factory=list)   # as well supported (see run)
     delta_bic: float = 0.0
     gap: dict = field(default_factory=dict)
-    # per signal (gap before, gap after) over the windows where the candidate acts
-    gap_where_acts: dict = field(default_factory=dict)
     sizes: int = 1                 # an effect's leading size parameters
     neutral: list[float] = field(default_factory=list)      # an effect's neutral values
     resolution: list[float] = field(default_factory=list)   # of each size
@@ -438,48 +430,15 @@ class Diagnoser:
         w = w / w.mean()
         return np.repeat(np.sqrt(w), view.n)
 
-    def improves(self, base_ssr: list[float], ssr: list[float], n: int | None = None,
-                 local: list[tuple[float, float]] | None = None) -> bool:
+    def improves(self, base_ssr: list[float], ssr: list[float], n: int | None = None) -> bool:
         """Some signal's gap (NRMSE = sqrt(SSR / n), residuals scaled by the signal's std)
-        falls by ``min_gain`` or to half; or, with ``local`` (per signal the gaps before and
-        after where the candidate acts, :meth:`local_gaps`), falls to half there."""
+        falls by ``min_gain`` or to half."""
         n = n or len(self.u)
         for s0, s1 in zip(base_ssr, ssr):
             g0, g1 = math.sqrt(s0 / n), math.sqrt(s1 / n)
             if g0 - g1 >= self.min_gain or (g0 > 0 and g1 <= 0.5 * g0):
                 return True
-        return any(g0 > 0 and g1 <= 0.5 * g0 for g0, g1 in local or ())
-
-    def local_gaps(self, r0: np.ndarray, r1: np.ndarray,
-                   view: _View | None = None) -> list[tuple[float, float]]:
-        """Per signal, the gap (NRMSE) of residuals ``r0`` and of ``r1`` over the windows
-        where the change from ``r0`` to ``r1`` acts: the fewest windows holding
-        :data:`ACTS_SHARE` of the signal's SSR reduction (all windows where nothing falls).
-        An effect that lives in a few windows halves the gap there while the record's gap,
-        diluted by the windows it does not touch, moves little; noise fitted by a candidate
-        lowers no window's gap by much."""
-        view = view or self.full
-        seg = max(int(view.segment), 1)
-        out = []
-        for p0, p1 in zip(self._split(r0, view), self._split(r1, view)):
-            nw = len(p0) // seg
-            if nw < 1:
-                out.append((0.0, 0.0))
-                continue
-            s0 = np.sum(p0[:nw * seg].reshape(nw, seg) ** 2, axis=1)
-            s1 = np.sum(p1[:nw * seg].reshape(nw, seg) ** 2, axis=1)
-            d = s0 - s1
-            total = float(np.sum(d[d > 0.0]))
-            if total <= 0.0:
-                picked = np.arange(nw)
-            else:
-                order = np.argsort(-d)
-                k = int(np.searchsorted(np.cumsum(d[order]), ACTS_SHARE * total)) + 1
-                picked = order[:min(k, nw)]
-            m = len(picked) * seg
-            out.append((math.sqrt(float(np.sum(s0[picked])) / m),
-                        math.sqrt(float(np.sum(s1[picked])) / m)))
-        return out
+        return False
 
     @staticmethod
     def bic_gain(base_ssr: list[float], ssr: list[float], n_eff: list[float], k: int,
@@ -926,11 +885,8 @@ class Diagnoser:
             # improvement: some signal's gap (NRMSE) falls by min_gain, or is halved (an effect
             # may live in one signal only, e.g. a sensor bias in the position, and a small one
             # in a signal the model already fits well)
-            r_best = self.residuals(best.fields, np.array([best.values]))[0]
-            local = self.local_gaps(r0, r_best)
-            best.gap_where_acts = {k: g for k, g in zip(self.meas, local)}
             significant = (best.resolved() and best.significance >= self.min_delta_bic
-                           and self.improves(base_ssr, best.ssr_signals, local=local))
+                           and self.improves(base_ssr, best.ssr_signals))
             if best.significance < self.min_delta_bic <= best.delta_bic:
                 best.note = (f'not significant after the small-sample correction '
                              f'({best.significance:.1f})')

@@ -451,11 +451,6 @@ def recorded_mode(recording: Path, model) -> str:
     return ''
 
 
-def _acts(c) -> dict:
-    """A candidate's gaps where it acts, per signal {before, after} (empty if not known)."""
-    return {k: {'before': g[0], 'after': g[1]} for k, g in (c.gap_where_acts or {}).items()}
-
-
 def _diagnosis_report(args, model, res: dict, meas, mode: str, delay: int,
                       t_start: float) -> tuple[dict, list[str]]:
     """report.json's content and report.md's lines of a diagnosis result (finished or not)."""
@@ -468,14 +463,12 @@ def _diagnosis_report(args, model, res: dict, meas, mode: str, delay: int,
                              'significance': c.significance,
                              'effective_samples': dict(zip(meas, c.n_eff)),
                              'delta_bic_with_window_starts_moved': c.delta_bic_shifted},
-                'gap_after_adding': c.gap, 'gap_where_it_acts': _acts(c),
-                'indistinguishable_from': c.alternatives,
+                'gap_after_adding': c.gap, 'indistinguishable_from': c.alternatives,
                 'sentence': describe(c)} for c in found]
     recal = [{'name': c.name, 'parameters': dict(zip(c.param_names, c.values)),
               'nominal': dict(zip(c.param_names, c.start)),
               'units': dict(zip(c.param_names, c.units)),
               'delta_bic': c.delta_bic, 'same_as_effects': c.equivalent,
-              'gap_where_it_acts': _acts(c),
               'sentence': describe(c)} for c in res['recalibrations']]
     if missing:
         verdict = '; '.join(m['sentence'] for m in missing)
@@ -498,13 +491,6 @@ def _diagnosis_report(args, model, res: dict, meas, mode: str, delay: int,
     md += [f"**Verdict: {report['verdict']}.**", '', '| signal | gap before (NRMSE) | gap after |',
            '|---|---|---|']
     md += [f"| {k} | {res['gap_before'][k]:.4f} | {res['gap_after'][k]:.4f} |" for k in meas]
-    for c in list(found) + list(res['recalibrations']):
-        acts = _acts(c)
-        if acts:
-            md += ['', f'Where {c.name} acts (the windows holding most of its reduction of '
-                   'each signal\'s residual): ' + ', '.join(
-                       f"{k} {v['before']:.4f} -> {v['after']:.4f}" for k, v in acts.items())
-                   + '.']
     for i, rd in enumerate(res['rounds']):
         md += ['', f'## Round {i + 1}: candidates by evidence (delta BIC; > '
                f'{args.min_delta_bic:g} needed)', '', '| candidate | kind | delta BIC | '

@@ -87,9 +87,9 @@ EFFECTS: tuple[Effect, ...] = (
         'only near zero speed (|w| below a few a = 0.05 rad/s, under the speed sensor\'s A/D '
         'step): a flywheel at rest breaks away later on a slow torque ramp (the identification '
         'schedule\'s break-away segments) and stops earlier at the end of a coast-down; '
-        'nothing at speed. On the packaged schedule a rise of 2.5 N m halves the speed gap; '
-        'one of 1.5 N m is significant but changes the gap by a fifth, below the practical '
-        'threshold, and is not reported.',
+        'nothing at speed. A rise of 2.5 N m halves the speed gap of a 46 s cut of the '
+        'packaged schedule; over the whole 61 s schedule it lowers it 1.87 times and one of '
+        '1.5 N m by a fifth: strong evidence, below the practical threshold, not reported.',
         same_as=('static_friction',)),
     Effect(
         'viscous_friction', 'flywheel (bearings and windage)',
