@@ -119,6 +119,30 @@ def drive_record(true, seed: int, duration: float = 0.0):
     return SimpleNamespace(period=period, t=np.arange(n) * period, values=rec)
 
 
+def drive_true_base(name: str, vals: dict, nominal, model) -> dict:
+    """The true base values of a drive effect that is a change of base entries (its
+    ``same_as``, effects.py): both dead-zone break points moved apart, a Coulomb rise lifting
+    the break-away level with it, a precharge change as the gas volume of the same pressures
+    (V0 (1 + c)^(1/n)), else the entry plus the size."""
+    d = vals[{'dcm_deadzone': 'width', 'coulomb_friction': 'torque',
+              'accumulator_precharge': 'change'}.get(name, next(iter(vals)))]
+    out = {}
+    for base in effects_library('pressure_coupling_drive')[name].same_as:
+        v = model.param_value(nominal, base)
+        if name == 'dcm_deadzone':
+            out[base] = v + d if base == 'deadzone_positive' else v - d
+        elif name == 'accumulator_precharge':
+            out[base] = v * (1.0 + d) ** (1.0 / nominal.polytropic_exponent)
+        else:
+            out[base] = v + d
+    return out
+
+
+def effects_library(machine: str) -> dict:
+    from hydro_plants.effects import effects_for
+    return effects_for(machine)
+
+
 MACHINES = {
     'forestry_crane': {'record': crane_record, 'window': 2.5,
                        'two': [{'valve_deadzone': {'width': 0.08},
@@ -131,6 +155,7 @@ MACHINES = {
                                    {'external_leakage': {'conductance': 5e-11},
                                     'position_sensor': {'offset': 0.005}}]},
     'pressure_coupling_drive': {'record': drive_record, 'window': 2.0,
+                                'true_base': drive_true_base,
                                 'noise': ('pressure_noise_std', 'speed_noise_std',
                                           'torque_noise_std'),
                                 'two': [{'dcm_delay': {'delay': 0.02},
@@ -168,9 +193,12 @@ def judge(machine: str, res: dict, nominal, hidden: dict, recal: dict) -> dict:
     lib = effects_for(machine)
     want_effects = {n: v for n, v in hidden.items() if not lib[n].same_as}
     want_recal = dict(recal)
+    true_base = MACHINES[machine].get('true_base')
     for n, vals in hidden.items():
         e = lib[n]
-        if e.same_as:
+        if e.same_as and true_base is not None:
+            want_recal.update(true_base(n, vals, nominal, model))
+        elif e.same_as:
             (base,) = e.same_as
             nom = model.param_value(nominal, base)
             unit = model.recalibration[base][0]
