@@ -19,9 +19,8 @@ recommended identification of the drive):
   C, Tc;
 * **accumulator** (P1 forced on, then off with PM2 drawing): ps against the integrated flow
   q1 - q2 gives V0 and n of eq. (8);
-* **break-away** (the flywheel braked to rest, then a slow ramp of the measured shaft torque, both
-  ways):
-  the torque at which it starts moving is Ts plus PM2's loss torque, eq. (10).
+* **break-away** (the flywheel braked to rest, then a slow ramp of the measured shaft torque,
+  both ways): the torque at which it starts moving is Ts plus PM2's loss torque, eq. (10).
 
 Each segment of the schedule sets ``u`` (V), the brake (a torque, or ``hold`` a speed target
 by brake feedback) and the pump (``on``, ``off`` or ``band``: on below ``pressure_low``, off
