@@ -124,10 +124,11 @@ def drive_true_base(name: str, vals: dict, nominal, model) -> dict:
     ``same_as``, effects.py): both dead-zone break points moved apart, a Coulomb rise lifting
     the break-away level with it, a precharge change as the gas volume of the same pressures
     (V0 (1 + c)^(1/n)), else the entry plus the size."""
+    from hydro_plants.effects import effects_for
     d = vals[{'dcm_deadzone': 'width', 'coulomb_friction': 'torque',
               'accumulator_precharge': 'change'}.get(name, next(iter(vals)))]
     out = {}
-    for base in effects_library('pressure_coupling_drive')[name].same_as:
+    for base in effects_for('pressure_coupling_drive')[name].same_as:
         v = model.param_value(nominal, base)
         if name == 'dcm_deadzone':
             out[base] = v + d if base == 'deadzone_positive' else v - d
@@ -136,11 +137,6 @@ def drive_true_base(name: str, vals: dict, nominal, model) -> dict:
         else:
             out[base] = v + d
     return out
-
-
-def effects_library(machine: str) -> dict:
-    from hydro_plants.effects import effects_for
-    return effects_for(machine)
 
 
 MACHINES = {
