@@ -162,7 +162,8 @@ class ControllerNode(Node):
                 f'{len(out)} command value(s), this node commands {len(self.channels)} channel(s) '
                 f'({", ".join(self.channels)})'))
         self.dq = qos.data_qos(self.mode)
-        self.pub_cmd = self.create_publisher(JointState, mi.command, self.dq)
+        self.pub_cmd = self.create_publisher(JointState, mi.command,
+                                               qos.data_qos(self.mode, publisher=True))
         self.pub_active = self.create_publisher(DiagnosticArray, mi.active_controller,
                                                 qos.latched_qos())
         self.create_subscription(DiagnosticArray, mi.active_controller, self._on_claim,

@@ -88,7 +88,8 @@ class ReferenceNode(Node):
         except (ValueError, TypeError, KeyError, AttributeError, OSError, yaml.YAMLError) as exc:
             raise StartupParameterError(one_line(f"bad parameter 'trajectory': {exc}")) from None
         self.h_ns = int(round(NS / rate))
-        self.pub = self.create_publisher(JointTrajectory, mi.reference, qos.data_qos(self.mode))
+        self.pub = self.create_publisher(JointTrajectory, mi.reference,
+                                        qos.data_qos(self.mode, publisher=True))
         # hot path: CDR bytes out, raw CDR in (hydro_msgs_py.cdr; standard messages)
         self.out = cdr.JointTrajectoryEncoder(mi.joints, [0, self.h_ns])
         self.first = True
