@@ -170,13 +170,13 @@ class PlantNode(Node):
                                             on_event=self._on_supervision_event,
                                             channels=mi.commands)
         self.channels = CommandChannels(mi.commands)
-        dq = qos.data_qos(self.mode)
-        self.pub_clock = self.create_publisher(Clock, mi.clock, qos.clock_qos(self.mode)) \
+        dq, pq = qos.data_qos(self.mode), qos.data_qos(self.mode, publisher=True)
+        self.pub_clock = self.create_publisher(Clock, mi.clock, qos.clock_qos(self.mode, True)) \
             if self.mode == 'lockstep' else None
-        self.pub_js = self.create_publisher(JointState, mi.joint_states, dq)
-        self.pub_p = {n: self.create_publisher(FluidPressure, mi.pressure(n), dq)
+        self.pub_js = self.create_publisher(JointState, mi.joint_states, pq)
+        self.pub_p = {n: self.create_publisher(FluidPressure, mi.pressure(n), pq)
                       for n in mi.pressures}
-        self.pub_tq = [self.create_publisher(WrenchStamped, topic, dq)
+        self.pub_tq = [self.create_publisher(WrenchStamped, topic, pq)
                        for topic in mi.torque_topics]
         self.pub_status = self.create_publisher(DiagnosticArray, mi.plant_status,
                                                 qos.status_qos())
@@ -405,6 +405,7 @@ class PlantNode(Node):
         n = self.n_periods()
         status_every = max(1, int(round(self.status_period * self.rate)))
         poll = min(self.lockstep_timeout, 0.002)
+        answer_s = 0.0     # the loop's answer time (exponential mean over ~20 answered periods)
         progress_every = status_every * max(1, int(round(1.0 / self.status_period)))
         while rclpy.ok() and (n is None or self.k < n):
             t_ns = self.k * self.period_ns
@@ -415,8 +416,16 @@ class PlantNode(Node):
                 self.publish_status(t_ns)
                 if self.k % progress_every == 0:
                     self.get_logger().info(f'progress t={t_ns / 1e9:.1f}')
-            timeout = poll if self.supervisor.tripped else self.lockstep_timeout
+            # tripped (no controller answering): a short wait, so that a dead controller does
+            # not hold every period for the full timeout; but never shorter than a few of the
+            # loop's recent answer times, so that a controller behind a slow link (or one that
+            # recovers) is still waited for and the watchdog can recover
+            timeout = (min(self.lockstep_timeout, max(poll, 3.0 * answer_s))
+                       if self.supervisor.tripped else self.lockstep_timeout)
+            t_wait = time.monotonic()
             self._wait_for_answer(timeout, start_up=self.k == 0)
+            if self.answer.complete and self.k > 0:
+                answer_s += 0.05 * (time.monotonic() - t_wait - answer_s)
             values = self.answer.command()      # None entries: channels not answered
             self.answer.reset()
             command = self.supervisor.command_for_period(t_ns / 1e9, values)
@@ -521,6 +530,7 @@ class PlantNode(Node):
             'machine': self.machine, 'mode': self.mode, 'control_rate_hz': self.rate,
             'duration_s': self.duration,
             'duration_clock': 'simulated' if self.mode == 'lockstep' else 'wall',
+            'watchdog_periods': self.watchdog_periods,
             'periods': self.k, 'simulated_s': self.simulated_s(),
             'wall_s': self.wall_s,
             'finished': self.finished, 'failure': self.failure,

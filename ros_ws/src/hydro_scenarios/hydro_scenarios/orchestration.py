@@ -2,8 +2,11 @@
 
 Used by every scenario script (no launch files): each node is its own process in its own
 process group, on a ROS domain id reserved for this run (a lock file per domain id, so runs on
-one machine never share a domain), with DDS discovery limited to this host unless the user
-asks for more. The set is stopped on completion, Ctrl-C, SIGTERM or any child's failure; no
+one machine never share a domain; with discovery beyond this host, also checked free on the
+network, see :class:`hydro_scenarios.graph_monitor.GraphMonitor`), with DDS discovery limited
+to this host unless the user asks for more (:class:`Discovery`). A node runs on this computer
+or, through a command prefix, in another network namespace or on another computer
+(:class:`Host`). The set is stopped on completion, Ctrl-C, SIGTERM or any child's failure; no
 child outlives the scenario.
 """
 from __future__ import annotations
@@ -12,7 +15,7 @@ import atexit
 import fcntl
 import os
 import random
-import re
+import shlex
 import signal
 import subprocess
 import sys
@@ -31,10 +34,12 @@ class ScenarioError(RuntimeError):
     """A node failed, the graph did not connect, or the run was interrupted."""
 
 
-def reserve_domain(preferred: int | None = None) -> tuple[int, Any]:
-    """Reserve a ROS domain id (1..100) for this run; returns (id, lock handle to keep)."""
+def reserve_domain(preferred: int | None = None,
+                   exclude: frozenset[int] = frozenset()) -> tuple[int, Any]:
+    """Reserve a ROS domain id (1..100) for this run; returns (id, lock handle to keep).
+    ``exclude``: ids found in use elsewhere (another host) in this reservation."""
     LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    candidates = list(range(1, 101))
+    candidates = [d for d in range(1, 101) if d not in exclude]
     random.Random(os.getpid() ^ time.time_ns()).shuffle(candidates)
     if preferred is not None:
         candidates = [preferred]
@@ -50,14 +55,158 @@ def reserve_domain(preferred: int | None = None) -> tuple[int, Any]:
                         if preferred is None else f'ROS domain id {preferred} is in use')
 
 
-def ros_env(domain_id: int, localhost: bool = True) -> dict[str, str]:
+DISCOVERY_RANGES = ('localhost', 'subnet')
+TRANSPORTS = ('default', 'udp')
+
+
+@dataclass(frozen=True)
+class Discovery:
+    """How the run's DDS participants find each other (ROS 2 Jazzy's discovery settings).
+
+    ``range``: ``localhost`` (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: this host only, the
+    default) or ``subnet`` (multicast discovery on the attached subnets). ``peers``: addresses
+    (or host names) asked directly by unicast (``ROS_STATIC_PEERS``), for networks without
+    multicast or to reach exactly the hosts of the run. ``transport``: ``default`` (the RMW's:
+    shared memory between processes of one host, UDP between hosts) or ``udp`` (UDPv4 only,
+    ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``): needed where two "hosts" share one kernel, as
+    network namespaces do, so that their traffic really crosses the link between them.
+    """
+
+    range: str = 'localhost'
+    peers: tuple[str, ...] = ()
+    transport: str = 'default'
+
+    def __post_init__(self) -> None:
+        if self.range not in DISCOVERY_RANGES:
+            raise ValueError(f'discovery range {self.range!r}: expected one of '
+                             f'{", ".join(DISCOVERY_RANGES)}')
+        if self.transport not in TRANSPORTS:
+            raise ValueError(f'transport {self.transport!r}: expected one of '
+                             f'{", ".join(TRANSPORTS)}')
+        for peer in self.peers:
+            if not peer or any(c in peer for c in ' ;,'):
+                raise ValueError(f'bad static peer {peer!r}: one address or host name each')
+
+    @property
+    def beyond_localhost(self) -> bool:
+        return self.range != 'localhost' or bool(self.peers)
+
+    def env(self) -> dict[str, str]:
+        """The environment variables of these settings (every one set, so that a child on
+        another host does not inherit a different value there)."""
+        env = {'ROS_AUTOMATIC_DISCOVERY_RANGE': self.range.upper(),
+               'ROS_STATIC_PEERS': ';'.join(self.peers)}
+        if self.transport == 'udp':
+            env['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
+        return env
+
+    def describe(self) -> str:
+        text = 'localhost only' if self.range == 'localhost' else 'subnet discovery'
+        if self.peers:
+            text += ', static peers ' + ', '.join(self.peers)
+        if self.transport == 'udp':
+            text += ', UDP only'
+        return text
+
+
+# the variables a node on another host must get from the scenario (see Host)
+ROS_VARS = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS',
+            'FASTDDS_BUILTIN_TRANSPORTS', 'FASTRTPS_DEFAULT_PROFILES_FILE', 'RMW_IMPLEMENTATION',
+            'PYTHONUNBUFFERED', 'RCUTILS_COLORIZED_OUTPUT')
+
+# Fast DDS defaults for runs beyond this host. A reliable writer repairs a lost sample when a
+# reader answers its heartbeat; Fast DDS's default heartbeat period is 3 s, so on a link that
+# loses packets one lost measurement stalled a lockstep period for up to 3 s (past the plant's
+# lockstep timeout: a missed period, a different recording) and left a realtime recorder
+# seconds behind. 50 ms repairs a loss within a few periods' time at the cost of one small
+# heartbeat message per writer and reader every 50 ms.
+NETWORK_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <publisher profile_name="hydro_network_writer" is_default_profile="true">
+    <times>
+      <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+    </times>
+  </publisher>
+</profiles>
+'''
+
+
+def ros_env(domain_id: int, localhost: bool = True,
+            discovery: Discovery | None = None) -> dict[str, str]:
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(domain_id)
-    if localhost:
+    if discovery is not None:
+        env.pop('FASTDDS_BUILTIN_TRANSPORTS', None)
+        env.update(discovery.env())
+    elif localhost:
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONUNBUFFERED'] = '1'
     env.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
     return env
+
+
+@dataclass(frozen=True)
+class Host:
+    """Where a node process runs: this computer (no ``prefix``), or wherever a command prefix
+    takes it.
+
+    * ``ip netns exec B``: another network namespace of this computer; the command and the
+      environment pass through as they are (``shell=False``).
+    * ``ssh -tt user@hostB``: another computer. ssh takes one command line (``shell=True``,
+      the default when the prefix starts with ``ssh``): the node's command, the ROS
+      environment variables of the run (:data:`ROS_VARS`) and its parameter file travel quoted
+      inside it; the parameter file is written to ``workdir`` there. ``-tt`` gives the remote
+      command a terminal, so it ends when the connection does (a stopped scenario leaves
+      nothing running there). The other computer needs hydro installed; ``python`` is its
+      interpreter (default: the path of this one, i.e. the same checkout path on both).
+
+    The node's output comes back through the prefix into the local ``logs/<name>.log``.
+    """
+
+    name: str = 'local'
+    prefix: tuple[str, ...] = ()
+    shell: bool = False
+    python: str = ''
+    workdir: str = ''
+
+    @classmethod
+    def from_prefix(cls, text: str, name: str = 'remote', python: str = '',
+                    shell: bool | None = None) -> Host:
+        """A host from a command prefix as a user types it (``"ssh -tt robot@10.0.0.2"``)."""
+        prefix = tuple(shlex.split(text))
+        if not prefix:
+            raise ValueError('empty command prefix')
+        if shell is None:
+            shell = os.path.basename(prefix[0]) == 'ssh'
+        return cls(name, prefix, shell, python)
+
+    @property
+    def local(self) -> bool:
+        return not self.prefix
+
+    def command(self, argv: list[str], env: dict[str, str],
+                files: dict[str, str] | None = None) -> list[str]:
+        """The command line that runs ``argv`` (a node's: its interpreter first) with the
+        run's environment ``env`` on this host. ``files``: local files (path: text) that
+        ``argv`` or ``env`` refer to by path; re-created in ``workdir`` on a ``shell`` host."""
+        argv = list(argv)
+        if self.python and argv and argv[0] == sys.executable:
+            argv[0] = self.python
+        if not self.shell:
+            return [*self.prefix, *argv]
+        workdir = self.workdir or f'/tmp/hydro-{env.get("ROS_DOMAIN_ID", "0")}-{os.getpid()}'
+        steps = [f'mkdir -p {shlex.quote(workdir)}']
+        moved = {}
+        for local, text in (files or {}).items():
+            moved[local] = remote = f'{workdir}/{Path(local).name}'
+            steps.append(f'printf %s {shlex.quote(text)} > {shlex.quote(remote)}')
+        argv = [moved.get(a, a) for a in argv]
+        assign = [f'{k}={moved.get(env[k], env[k])}' for k in ROS_VARS if k in env]
+        steps.append('exec env ' + ' '.join(shlex.quote(a) for a in [*assign, *argv]))
+        return [*self.prefix, ' && '.join(steps)]
+
+
+LOCAL = Host()
 
 
 @dataclass
@@ -81,25 +230,54 @@ class NodeSet:
     domain_id: int | None = None
     localhost: bool = True
     children: list[Child] = field(default_factory=list)
+    discovery: Discovery | None = None
+    # called with the reserved domain id and the run's environment: a reason the domain is in
+    # use elsewhere (another host), or None; a busy domain is given up and another reserved
+    check_domain: Any = None
 
     def __post_init__(self) -> None:
         self.run_dir = Path(self.run_dir)
         (self.run_dir / 'logs').mkdir(parents=True, exist_ok=True)
         (self.run_dir / 'params').mkdir(parents=True, exist_ok=True)
-        self.domain_id, self._lock = reserve_domain(self.domain_id)
-        self.env = ros_env(self.domain_id, self.localhost)
+        preferred, busy = self.domain_id, set[int]()
+        while True:
+            self.domain_id, self._lock = reserve_domain(preferred, frozenset(busy))
+            self.env = ros_env(self.domain_id, self.localhost, self.discovery)
+            self.profile_file = self.run_dir / 'params' / 'fastdds_network.xml'
+            if (self.discovery is not None and self.discovery.beyond_localhost
+                    and not os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')):
+                # a user's own profile file wins
+                self.profile_file.write_text(NETWORK_PROFILE)
+                self.env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(self.profile_file)
+            why = self.check_domain(self.domain_id, self.env) if self.check_domain else None
+            if why is None:
+                break
+            self._lock.close()
+            if preferred is not None or len(busy) >= 20:
+                raise ScenarioError(f'ROS domain id {self.domain_id} is in use on the network: '
+                                    f'{why}' + ('' if preferred is not None else
+                                                f' (and {len(busy)} others tried)'))
+            busy.add(self.domain_id)
         atexit.register(self.stop)
 
     def start(self, name: str, module: str, params: dict[str, Any], namespace: str = '',
-              node_name: str | None = None, ends_run: bool = False) -> Child:
-        """Start ``python -m module`` with its ROS parameters in ``params/<name>.yaml``."""
+              node_name: str | None = None, ends_run: bool = False,
+              host: Host = LOCAL) -> Child:
+        """Start ``python -m module`` with its ROS parameters in ``params/<name>.yaml``, on
+        ``host`` (default this computer)."""
         pfile = self.run_dir / 'params' / f'{name}.yaml'
-        pfile.write_text(yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=False))
+        text = yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=False)
+        pfile.write_text(text)
         cmd = [sys.executable, '-m', module, '--ros-args', '--params-file', str(pfile)]
         if namespace:
             cmd += ['-r', f'__ns:={namespace}']
         if node_name:
             cmd += ['-r', f'__node:={node_name}']
+        if not host.local:
+            files = {str(pfile): text}
+            if self.env.get('FASTRTPS_DEFAULT_PROFILES_FILE') == str(self.profile_file):
+                files[str(self.profile_file)] = NETWORK_PROFILE
+            cmd = host.command(cmd, self.env, files)
         return self.start_cmd(name, cmd, ends_run=ends_run)
 
     def start_cmd(self, name: str, cmd: list[str], ends_run: bool = False) -> Child:
@@ -177,22 +355,6 @@ def tail(path: Path, lines: int = 15) -> str:
         return '\n'.join(Path(path).read_text(errors='replace').splitlines()[-lines:])
     except OSError:
         return ''
-
-
-_T_RE = re.compile(rb'progress t=([0-9.]+)')
-
-
-def last_progress(log: Path) -> float | None:
-    """The last simulated time a plant log reported (``progress t=...``)."""
-    try:
-        with open(log, 'rb') as f:
-            f.seek(0, 2)
-            size = f.tell()
-            f.seek(max(0, size - 4096))
-            hits = _T_RE.findall(f.read())
-        return float(hits[-1]) if hits else None
-    except OSError:
-        return None
 
 
 def install_signal_handlers(nodes: NodeSet) -> None:

@@ -319,6 +319,24 @@ def swaps(d: RunData) -> list[dict]:
     return out
 
 
+def command_outages(d: RunData, min_periods: int = 10) -> list[dict]:
+    """Stretches of at least ``min_periods`` consecutive measurements that no recorded command
+    answered (a lost link, a stalled or crashed controller), on the run's time line: start
+    and end (s, the first and the last measurement without a command) and their number."""
+    out = []
+    start = None
+    missing = [not s for s in d.source] + [False]
+    for i, m in enumerate(missing):
+        if m and start is None:
+            start = i
+        elif not m and start is not None:
+            if i - start >= min_periods:
+                out.append({'start': float(d.t[start]), 'end': float(d.t[i - 1]),
+                            'periods': i - start})
+            start = None
+    return out
+
+
 def report_events(events: list[dict], per_kind: int = 5) -> list[dict]:
     """The first and last ``per_kind`` events of each kind, merged in time order: a long run
     of one kind (a flapping watchdog) never hides a rare kind (a rejected NaN)."""
@@ -346,6 +364,8 @@ def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str,
         'controllers': sorted({s for s in d.source if s}),
         'swaps': swaps(d),
         'claims': d.claims,
+        # stretches as long as the watchdog's trip time or longer
+        'command_outages': command_outages(d, int(plant.get('watchdog_periods') or 10)),
         'plant': {
             'mode': plant.get('mode'),
             'periods': plant['periods'], 'simulated_s': plant['simulated_s'],
@@ -474,6 +494,15 @@ def render_markdown(r: dict[str, Any]) -> str:
             ages = [(k, v) for k, v in ages if v is not None]
             lines += [f"| command age {' / '.join(k for k, _ in ages)} | "
                       f"{' / '.join(f'{1e3 * v:.2f}' for _, v in ages)} ms |"]
+    if r.get('command_outages'):
+        outs = r['command_outages']
+        lines += ['', '## Command outages', '',
+                  f"{len(outs)} stretch(es) of measurements that no recorded command answered, "
+                  "each as long as the watchdog's trip time or longer:", '']
+        lines += [f"- t = {o['start']:.3f} .. {o['end']:.3f} s: {o['periods']} periods"
+                  for o in outs[:20]]
+        if len(outs) > 20:
+            lines.append(f'- ... and {len(outs) - 20} more')
     if r['swaps']:
         lines += ['', '## Controller swaps', '']
         lines += [f"- t = {s['t']:.3f} s: {s['from']} -> {s['to']}" for s in r['swaps']]

@@ -19,8 +19,9 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-from hydro_scenarios.orchestration import (NodeSet, ScenarioError, install_signal_handlers,
-                                           last_progress)
+from hydro_scenarios.orchestration import (DISCOVERY_RANGES, LOCAL, TRANSPORTS, Discovery, Host,
+                                           NodeSet, ScenarioError, install_signal_handlers)
+
 
 def default_run_dir(kind: str) -> Path:
     return Path('runs') / f'{datetime.now():%Y%m%d-%H%M%S}-{kind}'
@@ -73,9 +74,65 @@ def add_common_args(ap: argparse.ArgumentParser, machine: str) -> None:
     ap.add_argument('--watchdog-periods', type=int, default=10,
                     help='periods without a valid command before the valve goes neutral')
     ap.add_argument('--domain-id', type=int, default=None,
-                    help='ROS domain id (default: a free one reserved for this run)')
+                    help='ROS domain id (default: a free one reserved for this run; with '
+                         'discovery beyond this host, one no node answers on)')
     ap.add_argument('--out', type=Path, default=None,
                     help='run folder (default runs/<date>-<kind>); must not exist or be empty')
+    add_host_args(ap)
+
+
+def add_host_args(ap: argparse.ArgumentParser) -> None:
+    """Where the nodes run and how they discover each other (see README, "Two hosts")."""
+    g = ap.add_argument_group('hosts and discovery')
+    g.add_argument('--remote', default='', metavar='PREFIX',
+                   help="run the reference and the controller(s) through this command prefix, "
+                        "on another host: e.g. 'ssh -tt user@hostB' (another computer) or "
+                        "'ip netns exec B' (another network namespace); the plant and the "
+                        "recorder stay here. Needs --peers or --discovery subnet")
+    g.add_argument('--remote-python', default='', metavar='PATH',
+                   help="the Python of hydro's environment on the remote host (default: the "
+                        'same path as here)')
+    g.add_argument('--remote-shell', choices=('auto', 'yes', 'no'), default='auto',
+                   help='whether the prefix takes one command line, as ssh does (the node '
+                        "command, its environment and parameter file then travel quoted in "
+                        "it); auto: yes when the prefix starts with ssh")
+    g.add_argument('--discovery', choices=DISCOVERY_RANGES, default='localhost',
+                   help='DDS discovery range: localhost (this host only, default) or subnet '
+                        '(multicast on the attached networks)')
+    g.add_argument('--peers', default='', metavar='ADDR[,ADDR]',
+                   help='static discovery peers, addresses or host names of the other hosts '
+                        '(ROS_STATIC_PEERS; unicast, no multicast needed)')
+    g.add_argument('--transport', choices=TRANSPORTS, default='default',
+                   help="DDS transport: default (shared memory on one host, UDP between "
+                        "hosts) or udp (UDP only: for network namespaces of one computer)")
+
+
+def discovery_of(args) -> Discovery:
+    """The run's discovery settings from the arguments of :func:`add_host_args` (defaults when
+    a script has none of them)."""
+    peers = tuple(p.strip() for p in getattr(args, 'peers', '').replace(';', ',').split(',')
+                  if p.strip())
+    try:
+        return Discovery(getattr(args, 'discovery', 'localhost'), peers,
+                         getattr(args, 'transport', 'default'))
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+def remote_host(args, discovery: Discovery) -> Host:
+    """The host of the reference and the controllers (``--remote``), or this one."""
+    prefix = getattr(args, 'remote', '')
+    if not prefix:
+        return LOCAL
+    if not discovery.beyond_localhost:
+        raise ScenarioError('--remote needs discovery beyond this host: --peers ADDRESS (of '
+                            'the other host) or --discovery subnet')
+    shell = {'auto': None, 'yes': True, 'no': False}[getattr(args, 'remote_shell', 'auto')]
+    try:
+        return Host.from_prefix(prefix, python=getattr(args, 'remote_python', ''),
+                                shell=shell)
+    except ValueError as exc:
+        raise ScenarioError(f'--remote: {exc}') from None
 
 
 def prepare_out(out: Path | None, kind: str) -> Path:
@@ -121,15 +178,31 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     keys family, id and optionally params_file, activate_at, warmup, start_delay_s (wall
     seconds after the run starts; for swap-in controllers), channels (the command channels it
     commands: one controller per hoist; default every channel). ``on_progress(nodes, t)`` is called
-    with the simulated time the plant last reported (fault injection in tests, custom
-    monitoring). ``args`` needs mode, rate, duration, seed, plant_params, preset, load,
-    watchdog_periods, trajectory, domain_id."""
+    with the run time of the plant's newest status (its ``plant/status`` topic, on whatever host
+    the plant runs; fault injection in tests, custom monitoring). ``args`` needs mode, rate,
+    duration, seed, plant_params, preset, load, watchdog_periods, trajectory, domain_id, and
+    may have the arguments of :func:`add_host_args` (the reference and controllers on
+    another host)."""
     from hydro_msgs_py.interfaces import machine_interface
-    namespace = machine_interface(machine).namespace
-    nodes = NodeSet(out, domain_id=args.domain_id)
+    from hydro_scenarios.graph_monitor import GraphMonitor, check_domain_free
+    mi = machine_interface(machine)
+    namespace = mi.namespace
+    discovery = discovery_of(args)
+    remote = remote_host(args, discovery)
+    nodes = NodeSet(out, domain_id=args.domain_id, discovery=discovery,
+                    check_domain=check_domain_free() if discovery.beyond_localhost else None)
     install_signal_handlers(nodes)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
-    say(f'scenario: run folder {out}  (ROS_DOMAIN_ID={nodes.domain_id}, localhost only)')
+    where = '' if remote.local else f'; reference and controllers via {" ".join(remote.prefix)}'
+    say(f'scenario: run folder {out}  (ROS_DOMAIN_ID={nodes.domain_id}, '
+        f'{discovery.describe()}{where})')
+    try:
+        monitor = GraphMonitor(nodes.env)
+        monitor.watch_status(mi.plant_status)
+    except Exception as exc:   # rclpy could not join the domain: nothing has started yet
+        nodes.stop()
+        raise ScenarioError(f'the scenario could not join ROS domain {nodes.domain_id}: '
+                            f'{exc}') from None
     initial = [c for c in controllers if not c.get('start_delay_s')]
     later = [c for c in controllers if c.get('start_delay_s')]
     lockstep = args.mode == 'lockstep'
@@ -159,14 +232,13 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
         nodes.start('reference', 'hydro_controllers.reference_node', {
             'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
             'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec},
-            namespace=namespace)
+            namespace=namespace, host=remote)
         for c in initial:
             nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
                         controller_params(args, c['family'], c['id'], c.get('params_file', ''),
                                           c.get('activate_at', -1.0), c.get('warmup', 0),
                                           machine=machine, channels=c.get('channels')),
-                        namespace=namespace, node_name=f"controller_{c['id']}")
-        plant_log = out / 'logs' / 'plant.log'
+                        namespace=namespace, node_name=f"controller_{c['id']}", host=remote)
         t_start = time.monotonic()
         pending = list(later)
         state = {'last': -1.0}
@@ -182,13 +254,16 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
                                                   c.get('activate_at', -1.0),
                                                   c.get('warmup', 50), machine=machine,
                                                   channels=c.get('channels')),
-                                namespace=namespace, node_name=f"controller_{c['id']}")
-            t = last_progress(plant_log)
+                                namespace=namespace, node_name=f"controller_{c['id']}",
+                                host=remote)
+            t = monitor.progress()
             if on_progress is not None and t is not None:
                 on_progress(nodes, t)
-            if t is not None and t > state['last'] and not quiet:
+            tty = sys.stderr.isatty()
+            # a terminal: one line kept up to date; a log: a line per second of run time
+            step = 0.1 if tty else 1.0
+            if t is not None and t >= state['last'] + step - 1e-9 and not quiet:
                 state['last'] = t
-                tty = sys.stderr.isatty()
                 clock = 'simulated' if lockstep else 'realtime'
                 print(f'{chr(13) if tty else ""}scenario: {clock} {t:5.1f} / {args.duration:g} s',
                       end='' if tty else '\n', file=sys.stderr, flush=True)
@@ -204,6 +279,7 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
             stop_first(nodes.child('recorder'))
     finally:
         nodes.stop()
+        monitor.close()
     rec = next((c for c in nodes.children if c.name == 'recorder'), None)
     if rec is not None and rec.returncode not in (0, None):
         raise ScenarioError(f'recorder exited with {rec.returncode}; see {rec.log}')
