@@ -10,6 +10,18 @@ command -v "$PY" >/dev/null 2>&1 || PY=python3
 venv="$here/.venv"
 pkgs=(ros_ws/src/hydro_msgs_py ros_ws/src/hydro_plants ros_ws/src/hydro_controllers ros_ws/src/hydro_recording ros_ws/src/hydro_identification ros_ws/src/hydro_scenarios)
 
+# iproute2 (ip, tc) for the two-host tests (network namespaces); a system package, installed
+# from Debian's packages where it is missing and this is root, else those tests skip
+if ! command -v ip >/dev/null 2>&1 || ! command -v tc >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "setup: installing iproute2 (Debian package)"
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq iproute2 \
+      || echo "setup: iproute2 could not be installed; the two-host tests will be skipped"
+  else
+    echo "setup: iproute2 (ip, tc) not found; the two-host tests will be skipped"
+  fi
+fi
+
 stamp_of() {
   cat requirements.lock "${pkgs[@]/%//setup.py}" "${pkgs[@]/%//package.xml}" | sha256sum | cut -d' ' -f1
 }

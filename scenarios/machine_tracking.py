@@ -2,7 +2,8 @@
 """Closed-loop run of any installed machine over ROS 2 (the machine found by name).
 
 Starts the recorder, the plant, the reference and one controller of --machine as separate
-processes on a reserved ROS domain (localhost discovery), runs the machine's default
+processes on a reserved ROS domain (localhost discovery; the reference and controller
+on another host with --remote, see README "Two hosts"), runs the machine's default
 manoeuvre (or --trajectory) for --duration seconds (simulated in lockstep, wall-clock in
 realtime) and writes the run folder: bag/ (rosbag2, MCAP), report.json, report.md, plots,
 logs/, params/, plant_summary.json. Every default (control rate, duration, controller family,

@@ -3,7 +3,8 @@
 
 Starts the recorder, the pneumatic plant, the reference and one controller (SMCL or SMCN, or
 the identification experiment ``excitation``: periodic valve inputs, no tracking) as
-separate processes on a reserved ROS domain (localhost discovery), runs one of the paper's
+separate processes on a reserved ROS domain (localhost discovery; the reference and controller
+on another host with --remote, see README "Two hosts"), runs one of the paper's
 references in one of its six test conditions and writes the run folder: bag/ (rosbag2, MCAP),
 report.json, report.md, plots, logs/, params/ (the exact parameters every node ran with,
 including the plant parameter file of the condition), plant_summary.json. The report adds the
@@ -23,7 +24,8 @@ import numpy as np
 import yaml
 
 from hydro_scenarios.pneumatic_cylinder import experiment as pn
-from hydro_scenarios.runs import DURATION_HELP, positive_seconds, prepare_out, run_machine
+from hydro_scenarios.runs import (DURATION_HELP, add_host_args, host_args, positive_seconds,
+                                  prepare_out, run_machine)
 from hydro_scenarios.orchestration import ScenarioError
 
 CONDITIONS = ('horizontal_5.8kg', 'horizontal_10.8kg', 'horizontal_1.9kg', 'vertical_5.8kg',
@@ -78,6 +80,7 @@ def main(argv=None) -> int:
     ap.add_argument('--out', type=Path, default=None,
                     help='run folder (default runs/<date>-<kind>); must not exist or be empty')
     ap.add_argument('--no-report', action='store_true', help='record only, skip report/plots')
+    add_host_args(ap)
     args = ap.parse_args(argv)
     if args.friction_spread < 0:
         ap.error('--friction-spread must be >= 0')
@@ -128,7 +131,7 @@ def main(argv=None) -> int:
         duration=duration, seed=args.seed,
         plant_params=str(pfile), preset='', load=args.load,
         watchdog_periods=args.watchdog_periods, trajectory=json.dumps(spec),
-        domain_id=args.domain_id)
+        domain_id=args.domain_id, **host_args(args))
     try:
         run_machine(run_args, out, [{'family': args.controller, 'id': args.controller,
                                      'params_file': args.controller_params}], pn.MACHINE)

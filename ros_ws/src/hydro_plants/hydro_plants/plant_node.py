@@ -130,6 +130,11 @@ def plant_parameters(namespace: str = '') -> dict[str, Param]:
                                        'starts (lockstep)'),
         'min_topic_subscribers': Param(0, integer(0), 'subscribers of every other output '
                                        'needed before time starts'),
+        'required_subscriber': Param('', text(note="a node name, e.g. 'hydro_recorder'; "
+                                              'empty = none'),
+                                     'a node that must subscribe to every output before time '
+                                     'starts (the recorder: counts alone cannot tell its '
+                                     'subscription from a controller\'s)'),
         'status_period': Param(0.1, number(positive=True, unit='seconds'),
                                'period of plant/status, s'),
         'summary_path': Param('', text(note='a file path; empty = none'),
@@ -150,6 +155,7 @@ class PlantNode(Node):
         self.min_state_subs = v['min_state_subscribers']
         self.min_clock_subs = v['min_clock_subscribers']
         self.min_topic_subs = v['min_topic_subscribers']
+        self.required_subscriber = v['required_subscriber']
         self.summary_path, self.status_period = v['summary_path'], v['status_period']
         self.period_ns = int(round(1e9 / self.rate))
         if self.period_ns < 1:
@@ -361,7 +367,17 @@ class PlantNode(Node):
                 and self.pub_clock.get_subscription_count() < self.min_clock_subs):
             return False
         pubs = [*self.pub_p.values(), self.pub_status, *self.pub_tq]
-        return all(p.get_subscription_count() >= self.min_topic_subs for p in pubs)
+        if not all(p.get_subscription_count() >= self.min_topic_subs for p in pubs):
+            return False
+        if self.required_subscriber:
+            # e.g. a pressure the controller subscribes to meets its count before the recorder
+            # has matched it: the first samples would then never reach the recording
+            outputs = [self.pub_js, *pubs] + ([self.pub_clock] if self.pub_clock else [])
+            for pub in outputs:
+                infos = self.get_subscriptions_info_by_topic(pub.topic_name)
+                if not any(i.node_name == self.required_subscriber for i in infos):
+                    return False
+        return True
 
     def wait_for_graph(self) -> bool:
         deadline = time.monotonic() + self.start_timeout

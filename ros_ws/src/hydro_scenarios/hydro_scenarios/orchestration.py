@@ -189,9 +189,10 @@ class Host:
         """The command line that runs ``argv`` (a node's: its interpreter first) with the
         run's environment ``env`` on this host. ``files``: local files (path: text) that
         ``argv`` or ``env`` refer to by path; re-created in ``workdir`` on a ``shell`` host."""
-        argv = list(argv)
-        if self.python and argv and argv[0] == sys.executable:
-            argv[0] = self.python
+        if self.python:
+            argv = [self.python if a == sys.executable else a for a in argv]
+        else:
+            argv = list(argv)
         if not self.shell:
             return [*self.prefix, *argv]
         workdir = self.workdir or f'/tmp/hydro-{env.get("ROS_DOMAIN_ID", "0")}-{os.getpid()}'
@@ -234,6 +235,7 @@ class NodeSet:
     # called with the reserved domain id and the run's environment: a reason the domain is in
     # use elsewhere (another host), or None; a busy domain is given up and another reserved
     check_domain: Any = None
+    cleaned_segments: int = 0   # DDS shared-memory segments of killed nodes removed by stop()
 
     def __post_init__(self) -> None:
         self.run_dir = Path(self.run_dir)
@@ -262,9 +264,10 @@ class NodeSet:
 
     def start(self, name: str, module: str, params: dict[str, Any], namespace: str = '',
               node_name: str | None = None, ends_run: bool = False,
-              host: Host = LOCAL) -> Child:
+              host: Host = LOCAL, prefix: tuple[str, ...] = ()) -> Child:
         """Start ``python -m module`` with its ROS parameters in ``params/<name>.yaml``, on
-        ``host`` (default this computer)."""
+        ``host`` (default this computer), run by ``prefix`` there (e.g. ``chrt -f 50``,
+        ``taskset -c 1``: scheduling priority, CPU affinity)."""
         pfile = self.run_dir / 'params' / f'{name}.yaml'
         text = yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=False)
         pfile.write_text(text)
@@ -273,6 +276,7 @@ class NodeSet:
             cmd += ['-r', f'__ns:={namespace}']
         if node_name:
             cmd += ['-r', f'__node:={node_name}']
+        cmd = [*prefix, *cmd]
         if not host.local:
             files = {str(pfile): text}
             if self.env.get('FASTRTPS_DEFAULT_PROFILES_FILE') == str(self.profile_file):
@@ -341,6 +345,10 @@ class NodeSet:
             _signal_group(c.proc, signal.SIGKILL)
             if c.returncode is None:
                 c.returncode = c.proc.returncode
+        if any(c.returncode is not None and c.returncode < 0 for c in self.children):
+            # a node killed by a signal could not remove its DDS shared-memory segments
+            from hydro_scenarios.shm import clean_zombie_segments
+            self.cleaned_segments += clean_zombie_segments()
 
 
 def _signal_group(proc: subprocess.Popen, sig: int) -> None:

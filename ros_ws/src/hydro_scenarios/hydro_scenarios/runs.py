@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -81,6 +82,16 @@ def add_common_args(ap: argparse.ArgumentParser, machine: str) -> None:
     add_host_args(ap)
 
 
+HOST_ARGS = ('remote', 'remote_python', 'remote_shell', 'discovery', 'peers', 'transport',
+             'node_prefix')
+ROLES = ('recorder', 'plant', 'reference', 'controller')
+
+
+def host_args(args) -> dict:
+    """The values of :func:`add_host_args`' arguments in ``args`` (to pass them on)."""
+    return {k: getattr(args, k) for k in HOST_ARGS if hasattr(args, k)}
+
+
 def add_host_args(ap: argparse.ArgumentParser) -> None:
     """Where the nodes run and how they discover each other (see README, "Two hosts")."""
     g = ap.add_argument_group('hosts and discovery')
@@ -102,6 +113,10 @@ def add_host_args(ap: argparse.ArgumentParser) -> None:
     g.add_argument('--peers', default='', metavar='ADDR[,ADDR]',
                    help='static discovery peers, addresses or host names of the other hosts '
                         '(ROS_STATIC_PEERS; unicast, no multicast needed)')
+    g.add_argument('--node-prefix', action='append', default=[], metavar='ROLE=PREFIX',
+                   help="run the nodes of ROLE (recorder, plant, reference, controller) through "
+                        "PREFIX on their host, e.g. plant='chrt -f 50 taskset -c 1' (realtime "
+                        'priority, a core of its own; see README "Realtime"); repeatable')
     g.add_argument('--transport', choices=TRANSPORTS, default='default',
                    help="DDS transport: default (shared memory on one host, UDP between "
                         "hosts) or udp (UDP only: for network namespaces of one computer)")
@@ -117,6 +132,19 @@ def discovery_of(args) -> Discovery:
                          getattr(args, 'transport', 'default'))
     except ValueError as exc:
         raise ScenarioError(str(exc)) from None
+
+
+def node_prefixes(args) -> dict[str, tuple[str, ...]]:
+    """``--node-prefix ROLE=PREFIX`` values by role."""
+    out: dict[str, tuple[str, ...]] = {}
+    for item in getattr(args, 'node_prefix', None) or []:
+        role, sep, prefix = item.partition('=')
+        role = role.strip()
+        if not sep or role not in ROLES or not prefix.strip():
+            raise ScenarioError(f'--node-prefix {item!r}: expected ROLE=PREFIX with ROLE one of '
+                                f'{", ".join(ROLES)}')
+        out[role] = tuple(shlex.split(prefix))
+    return out
 
 
 def remote_host(args, discovery: Discovery) -> Host:
@@ -189,6 +217,7 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     namespace = mi.namespace
     discovery = discovery_of(args)
     remote = remote_host(args, discovery)
+    prefix = node_prefixes(args)
     nodes = NodeSet(out, domain_id=args.domain_id, discovery=discovery,
                     check_domain=check_domain_free() if discovery.beyond_localhost else None)
     install_signal_handlers(nodes)
@@ -215,7 +244,8 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
             # /clock expected; realtime: wall-clock log times and no /clock to expect
             nodes.start('recorder', 'hydro_recording.recorder_node',
                         {'output': str(out / 'bag'), 'machine': machine,
-                         'use_sim_time': lockstep}, namespace=namespace)
+                         'use_sim_time': lockstep}, namespace=namespace,
+                        prefix=prefix.get('recorder', ()))
         summary_path = out / 'plant_summary.json'
         n_rec = 1 if record else 0
         nodes.start('plant', 'hydro_plants.plant_node', {
@@ -228,17 +258,19 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
             # recorder's two: its time source's and the recorded /clock
             'min_clock_subscribers': (1 + 2 * n_rec) if lockstep else 0,
             'min_topic_subscribers': n_rec,
-        }, namespace=namespace, ends_run=True)
+            'required_subscriber': 'hydro_recorder' if record else '',
+        }, namespace=namespace, ends_run=True, prefix=prefix.get('plant', ()))
         nodes.start('reference', 'hydro_controllers.reference_node', {
             'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
             'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec},
-            namespace=namespace, host=remote)
+            namespace=namespace, host=remote, prefix=prefix.get('reference', ()))
         for c in initial:
             nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
                         controller_params(args, c['family'], c['id'], c.get('params_file', ''),
                                           c.get('activate_at', -1.0), c.get('warmup', 0),
                                           machine=machine, channels=c.get('channels')),
-                        namespace=namespace, node_name=f"controller_{c['id']}", host=remote)
+                        namespace=namespace, node_name=f"controller_{c['id']}", host=remote,
+                        prefix=prefix.get('controller', ()))
         t_start = time.monotonic()
         pending = list(later)
         state = {'last': -1.0}
@@ -255,7 +287,7 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
                                                   c.get('warmup', 50), machine=machine,
                                                   channels=c.get('channels')),
                                 namespace=namespace, node_name=f"controller_{c['id']}",
-                                host=remote)
+                                host=remote, prefix=prefix.get('controller', ()))
             t = monitor.progress()
             if on_progress is not None and t is not None:
                 on_progress(nodes, t)

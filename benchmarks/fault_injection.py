@@ -1,0 +1,464 @@
+#!/usr/bin/env python3
+"""Fault injection with figures: killed nodes, back-to-back runs, damaged recordings and bad
+parameter files, and one summary of cases tried, survived and data lost.
+
+Sections (``--sections``, default all):
+
+* ``kill``: the crane's closed loop (``scenarios/machine_tracking.py``, realtime at 500 Hz,
+  recorder on) with one node killed by SIGKILL at a random instant of the run (plant,
+  controller, reference, recorder; ``--runs`` runs each, default 20, instants drawn from
+  ``--seed``). A run survives when: the scenario exits 1 naming the killed node (or 0 when the
+  run had ended before the kill landed), no process of the run is left, every message the
+  recording holds reads back (a killed recorder's file up to its last flush; the others'
+  with ``metadata.yaml``), the plant's summary is written (unless the plant was the one
+  killed), a killed controller let the watchdog put the valve neutral before the plant was
+  stopped, and no DDS shared-memory segment of the run is left behind. Data lost: per run,
+  the measurements the plant published that the recording lacks (a killed recorder loses
+  what it had not flushed yet).
+* ``back_to_back``: ``--back-to-back`` short lockstep runs one after another (default 100):
+  each must exit 0 and leave no process and no shared-memory segment.
+* ``recordings``: one good recording, damaged: truncated at every chunk boundary and in the
+  middle of chunks, a zero-length file, a wrong storage identifier, no ``metadata.yaml``, an
+  empty folder, another machine's topics, NaN samples. ``hydro-inspect bag info`` and
+  ``hydro-identify validate`` run on each: survived = exit 0 (what is readable is used), or
+  exit 1/2 with a message and never a Python traceback.
+* ``params``: the plant node started with bad parameter files (negative masses or bulk
+  modulus, non-numeric values, wrong units, NaN, an unknown key, not YAML, no such file):
+  survived = exit 2 with a one-line message naming the problem, before the node joins the
+  graph, no traceback. A file that leaves keys or a section out is not bad: every file entry
+  has a documented default (the machine's parameter spec), so such a file is accepted and
+  the node starts (checked too).
+
+Exit codes: 0 every case survived, 1 some case did not (the summary says which), 2 bad
+arguments.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+PY = sys.executable
+SCENARIO = ROOT / 'scenarios' / 'machine_tracking.py'
+BIN = Path(PY).parent
+NODES = ('plant', 'controller_smc1_sd', 'reference', 'recorder')
+MACHINE = 'forestry_crane'
+
+
+def own_processes(out: Path) -> list[int]:
+    """PIDs of live processes of the run in ``out`` (their command lines name its files)."""
+    r = subprocess.run(['pgrep', '-f', str(out)], capture_output=True, text=True)
+    return [int(p) for p in r.stdout.split() if int(p) != os.getpid()]
+
+
+def zombies() -> set[str]:
+    from hydro_scenarios.shm import zombie_segments
+    return {str(p) for p in zombie_segments()}
+
+
+def read_all(bag: Path) -> tuple[int, str]:
+    """(messages read, error) of every message of a recording."""
+    from hydro_recording.bag import open_recording
+    try:
+        rec = open_recording(bag)
+        n = sum(1 for _ in rec.raw_messages())
+        return n, ''
+    except Exception as exc:  # noqa: BLE001 -- any error is a finding, reported
+        return 0, f'{type(exc).__name__}: {exc}'
+
+
+def scenario(out: Path, *args: str) -> subprocess.Popen:
+    cmd = [PY, str(SCENARIO), '--machine', MACHINE, '--no-report', '--out', str(out), *args]
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def wait_started(proc: subprocess.Popen, out: Path, timeout: float = 90.0) -> bool:
+    log = out / 'logs' / 'plant.log'
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            return False
+        if log.exists() and 'time starts' in log.read_text(errors='replace'):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def kill_case(tmp: Path, node: str, i: int, rng: random.Random) -> dict:
+    out = tmp / f'kill-{node}-{i}'
+    before = zombies()
+    duration = 4.0
+    proc = scenario(out, '--mode', 'realtime', '--rate', '500', '--duration', f'{duration:g}')
+    r: dict = {'case': f'kill {node.split("_")[0]}', 'run': i, 'problems': []}
+    if not wait_started(proc, out):
+        proc.kill()
+        _, err = proc.communicate()
+        r['problems'].append(f'the run did not start: {err.strip()[-300:]}')
+        return r
+    delay = rng.uniform(0.0, duration - 0.5)
+    time.sleep(delay)
+    pids = [p for p in own_processes(out)
+            if _cmdline(p).find(f'params/{node}.yaml') >= 0]
+    killed_at = time.time()
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    r['killed_after_s'] = round(delay, 3)
+    try:
+        _, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, err = proc.communicate()
+        r['problems'].append('the scenario did not exit within 120 s')
+    r['exit'] = proc.returncode
+    if proc.returncode == 0:
+        r['ended_before_kill'] = True
+    elif proc.returncode != 1 or node not in err:
+        r['problems'].append(f'exit {proc.returncode}, message {err.strip()[-200:]!r}')
+    if 'Traceback' in err:
+        r['problems'].append('a traceback on stderr')
+    time.sleep(0.5)
+    left = own_processes(out)
+    if left:
+        r['problems'].append(f'{len(left)} process(es) left running')
+        for pid in left:
+            os.kill(pid, signal.SIGKILL)
+    n, error = read_all(out / 'bag')
+    r['recorded'] = n
+    if error:
+        r['problems'].append(f'recording unreadable: {error}')
+    if node != 'recorder' and not (out / 'bag' / 'metadata.yaml').exists():
+        r['problems'].append('no metadata.yaml although the recorder was not killed')
+    summary = out / 'plant_summary.json'
+    if node != 'plant':
+        if not summary.exists():
+            r['problems'].append('no plant summary')
+        else:
+            s = json.loads(summary.read_text())
+            pub = s.get('published', {}).get('/crane/joint_states', 0)
+            from hydro_recording.bag import open_recording
+            try:
+                got = open_recording(out / 'bag').topics['/crane/joint_states'].count
+            except Exception:  # noqa: BLE001
+                got = 0
+            r['lost'] = max(0, pub - got)
+            if node.startswith('controller') and not r.get('ended_before_kill'):
+                trips = [e for e in s['supervisor']['events']
+                         if e['event'] == 'watchdog_tripped' and e['t'] >= killed_at - 0.1]
+                if not trips:
+                    r['problems'].append('the watchdog did not trip after the controller died')
+    leaked = zombies() - before
+    r['leaked_segments'] = len([p for p in leaked if p.endswith(('_el', '_sl'))])
+    if r['leaked_segments']:
+        r['problems'].append(f"{r['leaked_segments']} shared-memory segment(s) left")
+    shutil.rmtree(out, ignore_errors=True)
+    return r
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode()
+    except OSError:
+        return ''
+
+
+def back_to_back(tmp: Path, n: int) -> list[dict]:
+    rows = []
+    for i in range(n):
+        out = tmp / f'b2b-{i}'
+        before = zombies()
+        proc = scenario(out, '--duration', '0.2')
+        _, err = proc.communicate(timeout=180)
+        r: dict = {'case': 'back-to-back run', 'run': i, 'problems': []}
+        if proc.returncode != 0:
+            r['problems'].append(f'exit {proc.returncode}: {err.strip()[-200:]}')
+        time.sleep(0.2)
+        left = own_processes(out)
+        if left:
+            r['problems'].append(f'{len(left)} process(es) left running')
+            for pid in left:
+                os.kill(pid, signal.SIGKILL)
+        leaked = [p for p in zombies() - before if p.endswith(('_el', '_sl'))]
+        if leaked:
+            r['problems'].append(f'{len(leaked)} shared-memory segment(s) left')
+        shutil.rmtree(out, ignore_errors=True)
+        rows.append(r)
+        if (i + 1) % 10 == 0:
+            print(f'fault_injection: back-to-back {i + 1}/{n}', file=sys.stderr, flush=True)
+    return rows
+
+
+def _chunk_offsets(mcap_file: Path) -> list[int]:
+    from mcap.reader import make_reader
+    with open(mcap_file, 'rb') as f:
+        summary = make_reader(f).get_summary()
+    if summary is None:
+        return []
+    return sorted(ci.chunk_start_offset for ci in summary.chunk_indexes)
+
+
+def _damaged(good: Path, tmp: Path) -> list[tuple[str, Path, str]]:
+    """(name, run folder, model) of each damaged copy of the good run folder."""
+    out = []
+
+    def copy(name: str) -> Path:
+        d = tmp / 'damaged' / name
+        shutil.copytree(good, d)
+        return d
+    mcap_name = next((good / 'bag').glob('*.mcap')).name
+    offsets = _chunk_offsets(good / 'bag' / mcap_name)
+    size = (good / 'bag' / mcap_name).stat().st_size
+    cuts = [(f'truncated at chunk {k} ({o} B)', o) for k, o in enumerate(offsets)]
+    if len(offsets) > 1:
+        cuts += [(f'truncated inside chunk {k}', (offsets[k] + offsets[k + 1]) // 2)
+                 for k in sorted({0, len(offsets) // 2, len(offsets) - 2})]
+    cuts.append(('truncated before the summary', offsets[-1] + (size - offsets[-1]) // 2
+                 if offsets else size // 2))
+    for name, at in cuts:
+        d = copy(name.replace(' ', '_').replace('(', '').replace(')', ''))
+        with open(d / 'bag' / mcap_name, 'r+b') as f:
+            f.truncate(at)
+        out.append((name, d, MACHINE))
+    d = copy('zero_length')
+    (d / 'bag' / mcap_name).write_bytes(b'')
+    out.append(('zero-length file', d, MACHINE))
+    d = copy('wrong_storage')
+    meta = d / 'bag' / 'metadata.yaml'
+    meta.write_text(meta.read_text().replace('storage_identifier: mcap',
+                                             'storage_identifier: sqlite3'))
+    out.append(('wrong storage identifier (sqlite3)', d, MACHINE))
+    d = copy('no_metadata')
+    (d / 'bag' / 'metadata.yaml').unlink()
+    out.append(('no metadata.yaml', d, MACHINE))
+    d = tmp / 'damaged' / 'empty'
+    (d / 'bag').mkdir(parents=True)
+    out.append(('empty folder', d, MACHINE))
+    out.append(("another machine's topics (pneumatic model)", good, 'pneumatic_cylinder'))
+    d = tmp / 'damaged' / 'nan_samples'
+    _with_nans(good, d)
+    out.append(('NaN samples (joint states and a pressure, 0.2 s)', d, MACHINE))
+    return out
+
+
+def _with_nans(good: Path, dest: Path) -> None:
+    """A copy of the good run whose joint positions and chamber A pressure are NaN for 0.2 s
+    in the middle (written with the project's rosbag2 writer)."""
+    from hydro_recording.bag import open_recording
+    from hydro_recording.recorder_node import Rosbag2McapWriter
+    from hydro_msgs_py import cdr
+    rec = open_recording(good / 'bag')
+    dest.mkdir(parents=True)
+    for extra in ('plant_summary.json',):
+        if (good / extra).exists():
+            shutil.copy(good / extra, dest / extra)
+    w = Rosbag2McapWriter(dest / 'bag')
+    ids = {}
+    for name, info in rec.topics.items():
+        ids[name] = w.add_topic(name, info.type,
+                                offered_qos_profiles=info.offered_qos_profiles)
+    start = rec.start_ns or 0
+    end = rec.end_ns or start
+    lo, hi = start + (end - start) // 2, start + (end - start) // 2 + 200_000_000
+    for m in rec.raw_messages():
+        data = m.data
+        if lo <= m.log_time_ns <= hi and m.topic == '/crane/joint_states':
+            js = cdr.decode_joint_state(data)
+            data = cdr.JointStateEncoder(js.frame_id, js.name).encode(
+                js.stamp_ns, [math.nan] * len(js.position), js.velocity, js.effort)
+        elif lo <= m.log_time_ns <= hi and m.topic == '/crane/pressure/chamber_a':
+            fp = cdr.decode_fluid_pressure(data)
+            data = cdr.FluidPressureEncoder(fp.frame_id).encode(fp.stamp_ns, math.nan)
+        w.write(ids[m.topic], m.log_time_ns, data)
+    w.close()
+
+
+def recordings(tmp: Path) -> list[dict]:
+    good = tmp / 'good'
+    proc = scenario(good, '--duration', '2')
+    _, err = proc.communicate(timeout=300)
+    if proc.returncode != 0:
+        return [{'case': 'damaged recording', 'run': 'good run', 'problems':
+                 [f'the good run failed: {err.strip()[-300:]}']}]
+    from hydro_msgs_py import plugins
+    params = str(plugins.machine(MACHINE).packaged_params_file())
+    rows = []
+    for name, run, model in _damaged(good, tmp):
+        for tool, cmd in (
+                ('hydro-inspect bag info', [str(BIN / 'hydro-inspect'), 'bag', 'info',
+                                            str(run / 'bag')]),
+                ('hydro-identify validate',
+                 [str(BIN / 'hydro-identify'), 'validate', '--recording', str(run / 'bag'),
+                  '--model', model, '--params', params if model == MACHINE else
+                  str(plugins.machine(model).packaged_params_file()),
+                  '--out', str(tmp / 'validate' / f'{run.name}-{model}')])):
+            p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+            r: dict = {'case': f'damaged recording: {tool}', 'run': name, 'exit': p.returncode,
+                       'problems': [],
+                       'message': (p.stderr.strip().splitlines() or [''])[-1][:160]}
+            if 'Traceback' in p.stderr or 'Traceback' in p.stdout:
+                r['problems'].append('a Python traceback')
+            if p.returncode not in (0, 1, 2):
+                r['problems'].append(f'exit {p.returncode}')
+            if p.returncode != 0 and not p.stderr.strip():
+                r['problems'].append('failed without a message')
+            rows.append(r)
+    return rows
+
+
+def _plant_with(path: Path) -> subprocess.CompletedProcess:
+    """The plant node alone with the parameter file ``path`` (no graph: a file it accepts
+    makes it wait ``start_timeout`` = 2 s for one and exit 3)."""
+    cmd = [PY, '-m', 'hydro_plants.plant_node', '--ros-args', '-p', f'machine:={MACHINE}',
+           '-p', f'params_file:={path}', '-p', 'duration:=1.0', '-p', 'start_timeout:=2.0',
+           '-p', 'min_state_subscribers:=1']
+    from hydro_scenarios.orchestration import reserve_domain
+    domain, lock = reserve_domain()
+    try:
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                   ROS_DOMAIN_ID=str(domain))
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env)
+    finally:
+        lock.close()
+
+
+def bad_params(tmp: Path) -> list[dict]:
+    from hydro_msgs_py import plugins
+    good = yaml.safe_load(plugins.machine(MACHINE).packaged_params_file().read_text())
+    cases: list[tuple[str, str | None]] = []
+
+    def variant(name: str, change) -> None:
+        d = json.loads(json.dumps(good))
+        change(d)
+        cases.append((name, yaml.safe_dump(d)))
+    variant('negative mass (links.m2 = -250)', lambda d: d['links'].__setitem__('m2', -250.0))
+    variant('negative bulk modulus', lambda d: d['hydraulics'].__setitem__('bulk_modulus',
+                                                                          -1.2e9))
+    variant('non-numeric value (supply_pressure = "high")',
+            lambda d: d['hydraulics'].__setitem__('supply_pressure', 'high'))
+    variant('wrong units (supply_pressure = "200 bar")',
+            lambda d: d['hydraulics'].__setitem__('supply_pressure', '200 bar'))
+    variant('NaN value (cylinder.piston_area)',
+            lambda d: d['cylinder'].__setitem__('piston_area', float('nan')))
+    variant('unknown key (hydraulics.bulk_modulos)',
+            lambda d: d['hydraulics'].__setitem__('bulk_modulos', 1e9))
+    cases.append(('not YAML', 'hydraulics: [1, 2\n  : {'))
+    cases.append(('no such file', None))
+    # a file entry the file leaves out takes its documented default (the parameter spec of
+    # each machine): such a file is accepted and the node starts
+    accepted: list[tuple[str, str]] = []
+    d = json.loads(json.dumps(good))
+    d['hydraulics'].pop('bulk_modulus')
+    accepted.append(('missing key (hydraulics.bulk_modulus): its default', yaml.safe_dump(d)))
+    d = json.loads(json.dumps(good))
+    d.pop('cylinder')
+    accepted.append(('missing section (cylinder): its defaults', yaml.safe_dump(d)))
+    rows = []
+    for i, (name, text) in enumerate(accepted):
+        path = tmp / 'params' / f'partial{i}.yaml'
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+        p = _plant_with(path)
+        r: dict = {'case': 'partial parameter file (documented defaults)', 'run': name,
+                   'exit': p.returncode, 'problems': [],
+                   'message': (p.stderr.strip().splitlines() or [''])[-1][:200]}
+        # no graph here: a file it accepts makes the plant wait for one, then exit 3
+        if p.returncode != 3 or 'waiting for the graph' not in p.stdout + p.stderr:
+            r['problems'].append(f'exit {p.returncode}: the file was not accepted')
+        if 'Traceback' in p.stderr:
+            r['problems'].append('a Python traceback')
+        rows.append(r)
+    for i, (name, text) in enumerate(cases):
+        path = tmp / 'params' / f'bad{i}.yaml'
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if text is not None:
+            path.write_text(text)
+        t0 = time.perf_counter()
+        p = _plant_with(path)
+        wall = time.perf_counter() - t0
+        err = p.stderr.strip()
+        r: dict = {'case': 'bad parameter file', 'run': name, 'exit': p.returncode,
+                   'problems': [], 'message': (err.splitlines() or [''])[-1][:200],
+                   'wall_s': round(wall, 2)}
+        if p.returncode != 2:
+            r['problems'].append(f'exit {p.returncode} (expected 2)')
+        if 'Traceback' in p.stderr:
+            r['problems'].append('a Python traceback')
+        if 'waiting for the graph' in p.stdout + p.stderr:
+            r['problems'].append('the node joined the graph before refusing the file')
+        rows.append(r)
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter,
+                                 epilog=__doc__.split('\n\n', 1)[1])
+    sections = ('kill', 'back_to_back', 'recordings', 'params')
+    ap.add_argument('--sections', nargs='+', choices=sections, default=list(sections))
+    ap.add_argument('--runs', type=int, default=20, help='kill runs per node (default 20)')
+    ap.add_argument('--nodes', nargs='+', choices=NODES, default=list(NODES))
+    ap.add_argument('--back-to-back', type=int, default=100,
+                    help='back-to-back runs (default 100)')
+    ap.add_argument('--seed', type=int, default=1, help='seed of the kill instants')
+    ap.add_argument('--json', default='', help='write every case here')
+    args = ap.parse_args(argv)
+    rng = random.Random(args.seed)
+    rows: list[dict] = []
+    with tempfile.TemporaryDirectory(prefix='hydro-faults-') as tmpdir:
+        tmp = Path(tmpdir)
+        if 'params' in args.sections:
+            rows += bad_params(tmp)
+        if 'recordings' in args.sections:
+            rows += recordings(tmp)
+        if 'kill' in args.sections:
+            for node in args.nodes:
+                for i in range(args.runs):
+                    r = kill_case(tmp, node, i, rng)
+                    rows.append(r)
+                    print(f"fault_injection: {r['case']} run {i}: "
+                          f"{'survived' if not r['problems'] else '; '.join(r['problems'])}",
+                          file=sys.stderr, flush=True)
+        if 'back_to_back' in args.sections:
+            rows += back_to_back(tmp, args.back_to_back)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1, default=str))
+    print('| case | tried | survived | data lost |')
+    print('|---|---|---|---|')
+    order: list[str] = []
+    for r in rows:
+        if r['case'] not in order:
+            order.append(r['case'])
+    for case in order:
+        rs = [r for r in rows if r['case'] == case]
+        ok = sum(1 for r in rs if not r['problems'])
+        lost = [r['lost'] for r in rs if 'lost' in r]
+        lost_text = (f"{sum(lost)} measurements in {sum(1 for x in lost if x)} of {len(lost)} "
+                     'runs' if lost else '-')
+        print(f'| {case} | {len(rs)} | {ok} | {lost_text} |')
+    failed = [r for r in rows if r['problems']]
+    for r in failed:
+        print(f"not survived: {r['case']} / {r['run']}: {'; '.join(r['problems'])}")
+    for r in rows:
+        if r.get('message') and not r['problems']:
+            print(f"  {r['case']} / {r['run']}: exit {r['exit']}: {r['message']}")
+    print(f'\n{len(rows) - len(failed)} of {len(rows)} cases survived')
+    return 1 if failed else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
