@@ -45,6 +45,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import yaml
@@ -62,6 +63,17 @@ def own_processes(out: Path) -> list[int]:
     """PIDs of live processes of the run in ``out`` (their command lines name its files)."""
     r = subprocess.run(['pgrep', '-f', str(out)], capture_output=True, text=True)
     return [int(p) for p in r.stdout.split() if int(p) != os.getpid()]
+
+
+def reap(out: Path) -> list[str]:
+    """Problems of a finished run: processes of it still running (killed here)."""
+    left = own_processes(out)
+    for pid in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    return [f'{len(left)} process(es) left running'] if left else []
 
 
 def zombies() -> set[str]:
@@ -133,11 +145,7 @@ def kill_case(tmp: Path, node: str, i: int, rng: random.Random) -> dict:
     if 'Traceback' in err:
         r['problems'].append('a traceback on stderr')
     time.sleep(0.5)
-    left = own_processes(out)
-    if left:
-        r['problems'].append(f'{len(left)} process(es) left running')
-        for pid in left:
-            os.kill(pid, signal.SIGKILL)
+    r['problems'] += reap(out)
     n, error = read_all(out / 'bag')
     r['recorded'] = n
     if error:
@@ -158,16 +166,35 @@ def kill_case(tmp: Path, node: str, i: int, rng: random.Random) -> dict:
                 got = 0
             r['lost'] = max(0, pub - got)
             if node.startswith('controller') and not r.get('ended_before_kill'):
+                # safe: the watchdog put the valve neutral, or the plant itself was stopped
+                # (by the scenario, which saw the controller die) before it had integrated
+                # the watchdog's periods with the last command held: counted in the plant's
+                # ticks after the kill (its joint states; late ticks make a period longer)
                 trips = [e for e in s['supervisor']['events']
                          if e['event'] == 'watchdog_tripped' and e['t'] >= killed_at - 0.1]
-                if not trips:
-                    r['problems'].append('the watchdog did not trip after the controller died')
+                ticks = ticks_after(out / 'bag', killed_at)
+                r['plant_ticks_after_kill'] = ticks
+                if not trips and ticks > int(s.get('watchdog_periods', 10)) + 1:
+                    r['problems'].append('the valve was not put neutral: no watchdog trip in '
+                                         f'the {ticks} ticks the plant ran after the kill')
     leaked = zombies() - before
     r['leaked_segments'] = len([p for p in leaked if p.endswith(('_el', '_sl'))])
     if r['leaked_segments']:
         r['problems'].append(f"{r['leaked_segments']} shared-memory segment(s) left")
     shutil.rmtree(out, ignore_errors=True)
     return r
+
+
+def ticks_after(bag: Path, t_s: float) -> int:
+    """Joint states of a realtime recording stamped after wall-clock time ``t_s``."""
+    from hydro_msgs_py import cdr
+    from hydro_recording.bag import open_recording
+    try:
+        rec = open_recording(bag)
+        return sum(1 for m in rec.raw_messages('/crane/joint_states')
+                   if cdr.decode_joint_state(m.data).stamp_ns > t_s * 1e9)
+    except Exception:  # noqa: BLE001 -- an unreadable recording is reported by read_all
+        return 0
 
 
 def _cmdline(pid: int) -> str:
@@ -188,11 +215,7 @@ def back_to_back(tmp: Path, n: int) -> list[dict]:
         if proc.returncode != 0:
             r['problems'].append(f'exit {proc.returncode}: {err.strip()[-200:]}')
         time.sleep(0.2)
-        left = own_processes(out)
-        if left:
-            r['problems'].append(f'{len(left)} process(es) left running')
-            for pid in left:
-                os.kill(pid, signal.SIGKILL)
+        r['problems'] += reap(out)
         leaked = [p for p in zombies() - before if p.endswith(('_el', '_sl'))]
         if leaked:
             r['problems'].append(f'{len(leaked)} shared-memory segment(s) left')
@@ -417,6 +440,9 @@ def main(argv=None) -> int:
     ap.add_argument('--seed', type=int, default=1, help='seed of the kill instants')
     ap.add_argument('--json', default='', help='write every case here')
     args = ap.parse_args(argv)
+    from hydro_recording.errors import TruncatedRecordingWarning
+    # a killed recorder's file is truncated by design here: its readable part is counted
+    warnings.simplefilter('ignore', TruncatedRecordingWarning)
     rng = random.Random(args.seed)
     rows: list[dict] = []
     with tempfile.TemporaryDirectory(prefix='hydro-faults-') as tmpdir:

@@ -54,8 +54,11 @@ class GraphMonitor:
                     os.environ[k] = env[k]
                 else:
                     os.environ.pop(k, None)
+            from rclpy.signals import SignalHandlerOptions
             self.context = rclpy.Context()
-            rclpy.init(context=self.context, domain_id=int(env['ROS_DOMAIN_ID']))
+            # the scenario's own Ctrl-C / SIGTERM handling stays in charge (it stops the nodes)
+            rclpy.init(context=self.context, domain_id=int(env['ROS_DOMAIN_ID']),
+                       signal_handler_options=SignalHandlerOptions.NO)
             self.name = f'hydro_scenario_{os.getpid()}'
             self.node = rclpy.create_node(self.name, context=self.context,
                                           enable_rosout=False, start_parameter_services=False)

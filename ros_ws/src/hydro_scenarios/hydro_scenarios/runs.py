@@ -116,7 +116,7 @@ def add_host_args(ap: argparse.ArgumentParser) -> None:
     g.add_argument('--node-prefix', action='append', default=[], metavar='ROLE=PREFIX',
                    help="run the nodes of ROLE (recorder, plant, reference, controller) through "
                         "PREFIX on their host, e.g. plant='chrt -f 50 taskset -c 1' (realtime "
-                        'priority, a core of its own; see README "Realtime"); repeatable')
+                        'priority, a core of its own; see README "Speed"); repeatable')
     g.add_argument('--transport', choices=TRANSPORTS, default='default',
                    help="DDS transport: default (shared memory on one host, UDP between "
                         "hosts) or udp (UDP only: for network namespaces of one computer)")
