@@ -79,7 +79,7 @@ class EmulatedLink:
         self.fds: tuple[int, int] = (-1, -1)
 
     def start(self) -> None:
-        """Open the devices in a helper thread (setns changes only the calling thread), then
+        """Open the devices in a thread of their own (setns changes only the calling thread), then
         forward in another."""
         result: dict = {}
 
