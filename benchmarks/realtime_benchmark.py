@@ -44,7 +44,10 @@ import yaml
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
-BURN = 'while True:\n    pass\n'
+# a busy loop that ends with the benchmark: it polls whether its parent is still this
+# process, so a benchmark killed by any signal leaves no load behind
+BURN = ('import os, sys\nparent = int(sys.argv[1])\nn = 0\nwhile True:\n    n += 1\n'
+        '    if n % 1000000 == 0 and os.getppid() != parent:\n        break\n')
 
 
 def recorded_counts(bag: Path) -> dict[str, int]:
@@ -70,7 +73,8 @@ def one_run(tmp: Path, machine: str, rate: float, duration: float, load: int,
         cmd += PRIORITY
     if domain is not None:
         cmd += ['--domain-id', str(domain)]
-    burners = [subprocess.Popen([sys.executable, '-c', BURN]) for _ in range(load)]
+    burners = [subprocess.Popen([sys.executable, '-c', BURN, str(os.getpid())])
+               for _ in range(load)]
     try:
         t0 = time.perf_counter()
         proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
