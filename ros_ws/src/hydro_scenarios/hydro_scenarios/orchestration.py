@@ -345,6 +345,9 @@ class NodeSet:
             _signal_group(c.proc, signal.SIGKILL)
             if c.returncode is None:
                 c.returncode = c.proc.returncode
+        # the domain id is free again for other runs (an in-process caller, such as a test
+        # session, would otherwise hold the lock of every run it made until it exits)
+        self._lock.close()
         if any(c.returncode is not None and c.returncode < 0 for c in self.children):
             # a node killed by a signal could not remove its DDS shared-memory segments
             from hydro_scenarios.shm import clean_zombie_segments
