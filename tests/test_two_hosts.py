@@ -98,8 +98,7 @@ class Hosts:
                     pass
             _ip('netns', 'del', ns, check=False)
 
-    def scenario(self, out: Path, *args: str, remote: str = 'netns',
-                 extra_env: dict | None = None) -> subprocess.Popen:
+    def scenario(self, out: Path, *args: str, remote: str = 'netns') -> subprocess.Popen:
         """Start the closed-loop scenario inside host A (``remote``: 'netns', 'shell' or '')."""
         cmd = ['ip', 'netns', 'exec', self.a, PY, str(SCENARIO), '--machine', 'forestry_crane',
                '--out', str(out), '--no-report' if '--report' not in args else '',
@@ -111,9 +110,8 @@ class Hosts:
         elif remote == 'shell':
             cmd += ['--remote', f'ip netns exec {self.b} sh -c', '--remote-shell', 'yes',
                     '--peers', self.addr_b, '--transport', 'udp']
-        env = dict(os.environ, **(extra_env or {}))
         return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True, env=env)
+                                text=True)
 
 
 def _why_no_namespaces() -> str | None:

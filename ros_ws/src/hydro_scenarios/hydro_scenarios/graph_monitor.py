@@ -5,8 +5,8 @@ A scenario that runs nodes on other hosts cannot read their state from local fil
 may be on this computer and the controller on another, or the other way round. So the
 scenario joins the run's domain with one small participant of its own (its own rclpy context,
 its own executor thread), subscribes to ``<namespace>/plant/status`` (the plant's
-``diagnostic_msgs/DiagnosticArray``, 10 Hz) and takes the run time, the watchdog state and the
-final "finished" from it, on whatever host the plant runs. The same participant, before any
+``diagnostic_msgs/DiagnosticArray``, 10 Hz) and takes the run time from it, on whatever host
+the plant runs. The same participant, before any
 node starts, tells whether other ROS nodes are already on the domain: with discovery beyond
 this host a local lock file cannot know about another computer's runs, the network can.
 """
@@ -70,10 +70,6 @@ class GraphMonitor:
                     os.environ[k] = v
         self._lock = threading.Lock()
         self._t: float | None = None
-        self._status: dict[str, str] = {}
-        self._message = ''
-        self._received_at: float | None = None
-        self.statuses = 0
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, name='graph-monitor', daemon=True)
@@ -100,23 +96,14 @@ class GraphMonitor:
         st = msg.status[0]
         values = {kv.key: kv.value for kv in st.values}
         t = status_time(msg.header.stamp.sec * NS + msg.header.stamp.nanosec, values)
-        with self._lock:
-            self.statuses += 1
-            self._status, self._message = values, st.message
-            self._received_at = time.monotonic()
-            if t is not None:
+        if t is not None:
+            with self._lock:
                 self._t = t
 
     def progress(self) -> float | None:
         """The run time of the plant's newest status (s), or None before the first."""
         with self._lock:
             return self._t
-
-    def status(self) -> tuple[str, dict[str, str], float | None]:
-        """(message, values, seconds since it arrived) of the newest plant status."""
-        with self._lock:
-            age = None if self._received_at is None else time.monotonic() - self._received_at
-            return self._message, dict(self._status), age
 
     # --- the domain check --------------------------------------------------------------
     def other_nodes(self, wait_s: float = 2.0) -> list[str]:
