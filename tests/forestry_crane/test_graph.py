@@ -126,7 +126,10 @@ def test_watchdog_puts_valve_neutral_after_controller_is_killed(tmp_path):
     after = d.t > trip['t'] + 0.01
     assert after.sum() > 1000
     pa = d.pressures['chamber_a'][after]
-    assert np.all(pa < 23.5e6) and np.all(pa > -1e5)
+    # within the transducer's range: a chamber at its vapour floor (-91.3 kPa, reached when
+    # the valve closes while the boom moves, as it may at the kill's instant) reads, with the
+    # sensor noise, the range's end of -1 bar
+    assert np.all(pa < 23.5e6) and np.all(pa >= -1e5)
     assert np.ptp(d.position[after]) < 0.01      # valve closed: the boom holds (slow creep only)
     rep = json.loads((out / 'plant_summary.json').read_text())
     assert rep['supervisor']['watchdog_trips'] == 1

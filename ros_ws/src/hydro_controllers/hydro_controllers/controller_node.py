@@ -65,7 +65,7 @@ from hydro_msgs_py.node_params import (Param, Rule, StartupParameterError, bad_p
 from hydro_msgs_py.spin import LeanSpinner
 from hydro_msgs_py.domain import Measurement, Reference
 from hydro_msgs_py import plugins
-from hydro_msgs_py.interfaces import default_control_rate, machine_interface
+from hydro_msgs_py.interfaces import default_control_rate, node_interface
 from hydro_controllers.excitation import EXPERIMENTS, make_experiment, packaged_experiment_file
 from hydro_controllers.registry import make_controller
 
@@ -141,7 +141,7 @@ class ControllerNode(Node):
         self.controller_id = v['controller_id'] or self.family
         self.activate_at, self.warmup = v['activate_at'], v['warmup_periods']
         self.lead, self.min_cmd_subs = v['takeover_lead'], v['min_command_subscribers']
-        self.mi = mi = machine_interface(self.machine)
+        self.mi = mi = node_interface(self.machine, self.get_namespace())
         self.pressures = mi.control_pressures or mi.pressures
         self.channels = self._channels(v['channels'])
         self.mine = frozenset(self.channels)

@@ -33,7 +33,7 @@ from hydro_msgs_py import cdr, lifecycle, node_params, qos
 from hydro_msgs_py.node_params import (Param, StartupParameterError, integer, machine_parameter,
                                        number, one_line, read_parameters, text)
 from hydro_msgs_py.spin import LeanSpinner
-from hydro_msgs_py.interfaces import default_control_rate, machine_interface
+from hydro_msgs_py.interfaces import default_control_rate, node_interface
 from hydro_controllers.trajectories import default_trajectory, make_trajectory
 
 NS = 1_000_000_000
@@ -77,7 +77,7 @@ class ReferenceNode(Node):
         self.machine, self.mode = v['machine'], v['mode']
         rate = v['control_rate']
         self.min_subs = v['min_subscribers']
-        self.mi = mi = machine_interface(self.machine)
+        self.mi = mi = node_interface(self.machine, self.get_namespace())
         try:
             spec = load_trajectory_spec(v['trajectory'])
             self.traj = default_trajectory(self.machine) if spec is None else make_trajectory(spec)

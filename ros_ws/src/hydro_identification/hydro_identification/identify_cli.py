@@ -58,9 +58,20 @@ def _prepare_out(path: Path) -> Path:
     return path
 
 
-def load_uniform(recording: Path, map_file: Path | None, model, period: float | None = None):
+def load_uniform(recording: Path, map_file: Path | None, model, period: float | None = None,
+                 namespace: str = ''):
+    """The model's signals of ``recording``, resampled: by the topic map ``map_file``, else by
+    the machine's own map with its topics under ``namespace`` (default the machine's)."""
     from hydro_identification.signals import TopicMap, default_map, load_signals
-    tmap = TopicMap.load(map_file) if map_file else default_map(model.name)
+    if map_file:
+        tmap = TopicMap.load(map_file)
+    else:
+        from hydro_msgs_py.interfaces import machine_interface
+        try:
+            mi = machine_interface(model.name).in_namespace(namespace)
+        except KeyError as exc:
+            raise UserError(str(exc.args[0])) from None
+        tmap = default_map(mi)
     sigset = load_signals(recording, tmap, signals=list(model.signals))
     return sigset.resample(period=period)
 
@@ -249,7 +260,7 @@ def cmd_fit(args) -> int:
     out = _prepare_out(args.out)
     params = model.load_params(args.params)
     say(f'reading {args.recording}')
-    uni = load_uniform(args.recording, args.map, model)
+    uni = load_uniform(args.recording, args.map, model, namespace=args.namespace)
     if not 0.0 <= args.validation_fraction < 0.9:
         raise UserError('--validation-fraction must be in [0, 0.9)')
     est, val = uni.split(1.0 - args.validation_fraction) if args.validation_fraction > 0 \
@@ -412,7 +423,7 @@ def cmd_validate(args) -> int:
     out = _prepare_out(args.out)
     params = model.load_params(args.params)
     say(f'reading {args.recording}')
-    uni = load_uniform(args.recording, args.map, model)
+    uni = load_uniform(args.recording, args.map, model, namespace=args.namespace)
     cond = model.condition(uni, params, args.smoother)
     delay = input_delay(args.recording, model, params, cond, uni.period, args.window)
     cond['u'] = shift_input(cond['u'], delay)
@@ -511,7 +522,7 @@ def cmd_diagnose(args) -> int:
     out = _prepare_out(args.out)
     params = model.load_params(args.params)
     say(f'reading {args.recording}')
-    uni = load_uniform(args.recording, args.map, model)
+    uni = load_uniform(args.recording, args.map, model, namespace=args.namespace)
     if len(uni.t) < MIN_SAMPLES:
         raise UserError(f'the record is too short for a diagnosis: {len(uni.t)} samples; at '
                         f'least {MIN_SAMPLES} ({MIN_SAMPLES * uni.period:.1f} s at '
@@ -580,6 +591,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument('--map', type=Path, default=None,
                        help='topic map YAML (which topic/field is which signal); our own '
                             'recordings need none')
+        p.add_argument('--namespace', default='',
+                       help="the machine's namespace in the recording when it is not the "
+                            "machine's own: one machine of several recorded together, e.g. "
+                            '/crane2 (default: the model\'s; ignored with --map)')
         p.add_argument('--model', required=True, choices=model_names(),
                        help='model id (an installed machine)')
         p.add_argument('--params', type=Path, default=None,

@@ -7,7 +7,7 @@ README's topic table is checked against them.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,17 @@ class MachineInterface:
     def clock(self) -> str:
         return '/clock'
 
+    def in_namespace(self, namespace: str) -> 'MachineInterface':
+        """This interface with its topics under ``namespace`` instead of the machine's own
+        (``/crane2``: a second crane of the same kind in one ROS domain). ``''`` or ``'/'``
+        keeps the machine's namespace. The clock stays ``/clock``: a machine of its own time
+        line gets one by remapping, ``-r /clock:=/crane2/clock`` on its nodes (ROS's rule for
+        several simulations in one domain)."""
+        ns = '/' + namespace.strip('/')
+        if ns == '/' or ns == self.namespace:
+            return self
+        return replace(self, namespace=ns)
+
     def all_topics(self) -> list[str]:
         """Every topic of this machine plus ``/clock`` (what a recorder records)."""
         topics = [self.clock, self.joint_states, *self.pressure_topics, self.command,
@@ -104,6 +115,13 @@ def machine_interface(machine: str) -> MachineInterface:
     clear error listing the installed machines otherwise."""
     from hydro_msgs_py.plugins import interface
     return interface(machine)
+
+
+def node_interface(machine: str, node_namespace: str) -> MachineInterface:
+    """The interface a node of ``machine`` running in ``node_namespace`` uses: the machine's
+    topics under the node's namespace when it runs in one (``-r __ns:=/crane2``), under the
+    machine's own namespace when it runs in the root namespace."""
+    return machine_interface(machine).in_namespace(node_namespace)
 
 
 def installed_interfaces() -> dict[str, MachineInterface]:

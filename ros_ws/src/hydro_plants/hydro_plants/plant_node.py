@@ -170,7 +170,8 @@ class PlantNode(Node):
         self.adapter = make_adapter(self.machine, **kwargs)
         self._warm_up(kwargs)
         lo, hi = self.adapter.command_range
-        mi = self.mi = self.adapter.interface
+        # topics under the node's namespace when it runs in one (a second machine, /crane2)
+        mi = self.mi = self.adapter.interface.in_namespace(self.get_namespace())
         self.supervisor = CommandSupervisor(len(mi.commands), lo, hi, self.adapter.neutral,
                                             self.watchdog_periods, period=self.period_ns / 1e9,
                                             on_event=self._on_supervision_event,
@@ -179,6 +180,8 @@ class PlantNode(Node):
         dq, pq = qos.data_qos(self.mode), qos.data_qos(self.mode, publisher=True)
         self.pub_clock = self.create_publisher(Clock, mi.clock, qos.clock_qos(self.mode, True)) \
             if self.mode == 'lockstep' else None
+        # as remapped (-r /clock:=/crane2/clock: the clock of one machine among several)
+        self.clock_topic = self.pub_clock.topic_name if self.pub_clock is not None else mi.clock
         self.pub_js = self.create_publisher(JointState, mi.joint_states, pq)
         self.pub_p = {n: self.create_publisher(FluidPressure, mi.pressure(n), pq)
                       for n in mi.pressures}
@@ -327,7 +330,7 @@ class PlantNode(Node):
         counts = self.counts
         if self.pub_clock is not None:
             self.pub_clock.publish(self._enc_clock.encode(stamp_ns))
-            counts[self.mi.clock] += 1
+            counts[self.clock_topic] += 1
         self.pub_js.publish(self._enc_js.encode(stamp_ns, m.position, m.velocity, m.effort))
         counts[self.mi.joint_states] += 1
         for pub, enc, name, topic in self._enc_p:

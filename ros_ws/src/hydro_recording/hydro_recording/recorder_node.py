@@ -622,9 +622,10 @@ class RecorderNode:
         required = list(self._topic_param)
         optional: list[str] = []
         if machine:
-            from hydro_msgs_py.interfaces import machine_interface
+            from hydro_msgs_py.interfaces import node_interface
             try:
-                mi = machine_interface(machine)
+                # the machine's topics under the recorder's namespace when it runs in one
+                mi = node_interface(machine, node.get_namespace())
             except KeyError as exc:
                 raise BadParameter('machine', str(exc.args[0])) from None
             for t in mi.all_topics():
@@ -641,6 +642,8 @@ class RecorderNode:
             except Exception:  # noqa: BLE001 - rclpy raises RuntimeError/InvalidTopicName...
                 raise BadParameter('topics' if t in self._topic_param else 'machine',
                                    f'invalid topic name {t!r}') from None
+        # the time line's topic as remapped (-r /clock:=/crane2/clock: one machine's clock)
+        self.clock_topic = resolve(_CLOCK_TOPIC)
         required = [resolve(t) for t in required]
         optional = [resolve(t) for t in optional if resolve(t) not in required]
         self.requested = list(dict.fromkeys(required + optional))
@@ -666,7 +669,7 @@ class RecorderNode:
         if self.use_sim_time:
             # until /clock itself is recorded, time comes from rclpy's time source
             # subscription (best effort, depth 1), taken raw here
-            ts = next((s for s in node.subscriptions if s.topic_name == _CLOCK_TOPIC), None)
+            ts = next((s for s in node.subscriptions if s.topic_name == self.clock_topic), None)
             if ts is not None:
                 self._feed = (ts, self._tick_callback())
         # parameters are read once, here: a change at run time is refused with the reason
@@ -734,7 +737,7 @@ class RecorderNode:
                                         type_description_hash=type_hash,
                                         definition=text, definition_encoding=encoding)
             qos = subscription_qos(offered)
-            is_clock = self.use_sim_time and topic == _CLOCK_TOPIC and \
+            is_clock = self.use_sim_time and topic == self.clock_topic and \
                 msgtype == 'rosgraph_msgs/msg/Clock'
             callback = self._clock_callback(cid) if is_clock else self._callback(cid)
             # rclpy calls a callback of two arguments with (message, message info); its
@@ -833,7 +836,7 @@ class RecorderNode:
                     entries.insert(0, (sub, self._feed[1], True))
                 elif mine is not None:
                     entries.append((sub, mine, True))
-                elif sub.topic_name == _CLOCK_TOPIC and self.use_sim_time:
+                elif sub.topic_name == self.clock_topic and self.use_sim_time:
                     continue     # the time source's: time comes from the recorded /clock
                 else:            # anything else the node has: its own callback
                     entries.append((sub, None, sub.raw))

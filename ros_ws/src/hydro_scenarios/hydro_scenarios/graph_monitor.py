@@ -69,7 +69,7 @@ class GraphMonitor:
                 else:
                     os.environ[k] = v
         self._lock = threading.Lock()
-        self._t: float | None = None
+        self._t: dict[str, float] = {}     # status topic -> run time of its newest status
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, name='graph-monitor', daemon=True)
@@ -85,12 +85,15 @@ class GraphMonitor:
 
     # --- run progress ------------------------------------------------------------------
     def watch_status(self, topic: str) -> None:
-        """Follow the plant's status on ``topic`` (see :meth:`progress`)."""
+        """Follow the plant's status on ``topic`` (see :meth:`progress`); called once per
+        plant of a run with several machines."""
         from diagnostic_msgs.msg import DiagnosticArray
         from hydro_msgs_py import qos
-        self.node.create_subscription(DiagnosticArray, topic, self._on_status, qos.status_qos())
+        self.node.create_subscription(DiagnosticArray, topic,
+                                      lambda msg: self._on_status(topic, msg),
+                                      qos.status_qos())
 
-    def _on_status(self, msg: Any) -> None:
+    def _on_status(self, topic: str, msg: Any) -> None:
         if not len(msg.status):
             return
         st = msg.status[0]
@@ -98,12 +101,13 @@ class GraphMonitor:
         t = status_time(msg.header.stamp.sec * NS + msg.header.stamp.nanosec, values)
         if t is not None:
             with self._lock:
-                self._t = t
+                self._t[topic] = t
 
     def progress(self) -> float | None:
-        """The run time of the plant's newest status (s), or None before the first."""
+        """The run time of the plant's newest status (s), or None before the first; with
+        several plants, that of the one furthest behind among those heard from."""
         with self._lock:
-            return self._t
+            return min(self._t.values()) if self._t else None
 
     # --- the domain check --------------------------------------------------------------
     def other_nodes(self, wait_s: float = 2.0) -> list[str]:

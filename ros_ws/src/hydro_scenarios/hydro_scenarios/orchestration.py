@@ -264,10 +264,12 @@ class NodeSet:
 
     def start(self, name: str, module: str, params: dict[str, Any], namespace: str = '',
               node_name: str | None = None, ends_run: bool = False,
-              host: Host = LOCAL, prefix: tuple[str, ...] = ()) -> Child:
+              host: Host = LOCAL, prefix: tuple[str, ...] = (),
+              remaps: dict[str, str] | None = None) -> Child:
         """Start ``python -m module`` with its ROS parameters in ``params/<name>.yaml``, on
         ``host`` (default this computer), run by ``prefix`` there (e.g. ``chrt -f 50``,
-        ``taskset -c 1``: scheduling priority, CPU affinity)."""
+        ``taskset -c 1``: scheduling priority, CPU affinity), with the topic remappings
+        ``remaps`` (``{'/clock': '/crane2/clock'}``: a machine's own clock)."""
         pfile = self.run_dir / 'params' / f'{name}.yaml'
         text = yaml.safe_dump({'/**': {'ros__parameters': params}}, sort_keys=False)
         pfile.write_text(text)
@@ -276,6 +278,8 @@ class NodeSet:
             cmd += ['-r', f'__ns:={namespace}']
         if node_name:
             cmd += ['-r', f'__node:={node_name}']
+        for src, dst in (remaps or {}).items():
+            cmd += ['-r', f'{src}:={dst}']
         cmd = [*prefix, *cmd]
         if not host.local:
             files = {str(pfile): text}
@@ -308,8 +312,9 @@ class NodeSet:
         return done
 
     def wait(self, timeout: float, progress=None) -> None:
-        """Wait until the child marked ``ends_run`` exits. Raises :class:`ScenarioError` if
-        any child fails or exits early, or on timeout."""
+        """Wait until every child marked ``ends_run`` (the plant; each plant of a run with
+        several machines) has exited. Raises :class:`ScenarioError` if any child fails or
+        exits early, or on timeout."""
         deadline = time.monotonic() + timeout
         while True:
             for c in self.poll():
@@ -317,7 +322,10 @@ class NodeSet:
                     if c.returncode != 0:
                         raise ScenarioError(f'{c.name} failed (exit {c.returncode}); '
                                             f'see {c.log}:\n{tail(c.log)}')
-                    return
+                    if all(x.returncode is not None for x in self.children
+                           if x.expected_exit):
+                        return
+                    continue
                 if c.may_exit:
                     continue
                 raise ScenarioError(f'{c.name} exited unexpectedly (exit {c.returncode}); '

@@ -10,6 +10,7 @@ have) and the plant's summary (watchdog, bad-command and realtime counters), and
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -99,11 +100,12 @@ def _by_name(names, values, order) -> dict[str, float]:
     return {n: float(v) for n, v in zip(order, values)}
 
 
-def load_run(bag_dir: Path, machine: str) -> RunData:
+def load_run(bag_dir: Path, machine: str, namespace: str = '') -> RunData:
     """Read a run's recording into arrays joined on the joint-state stamps: every joint's
     position and reference, every command channel (by the names the messages carry, or in
-    the interface's order), every pressure."""
-    mi = machine_interface(machine)
+    the interface's order), every pressure. ``namespace``: the machine's topics under it (one
+    machine of several in one recording, ``/crane2``); default the machine's own."""
+    mi = machine_interface(machine).in_namespace(namespace)
     rec = open_recording(bag_dir)
     js: dict[int, dict[str, float]] = {}
     for _, _, msg in rec.messages(mi.joint_states):
@@ -150,7 +152,9 @@ def load_run(bag_dir: Path, machine: str) -> RunData:
             if len(msg.status):
                 claims.append({'t': _stamp(msg) / NS, 'controller': msg.status[0].name,
                                'message': msg.status[0].message})
-    counts = {name: info.count for name, info in rec.topics.items()}
+    # this machine's topics (a recording of several machines holds theirs too) and its clock
+    counts = {name: info.count for name, info in rec.topics.items()
+              if name.startswith(mi.namespace + '/') or name == mi.clock}
     t0 = stamps[0] if n else 0
     t = (stamps - t0) / NS
     for claim in claims:   # on the run's time line (s from the first measurement)
@@ -351,10 +355,13 @@ def report_events(events: list[dict], per_kind: int = 5) -> list[dict]:
 
 
 def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str,
-                     plots: bool = True) -> dict[str, Any]:
-    """Write report.json, report.md and plots for the run in ``run_dir``; return the report."""
+                     plots: bool = True, namespace: str = '',
+                     bag: Path | None = None) -> dict[str, Any]:
+    """Write report.json, report.md and plots for the run in ``run_dir`` (its
+    ``plant_summary.json`` and recording ``bag``, default ``run_dir/bag``); return the report.
+    ``namespace``: that of the machine in the recording (default the machine's own)."""
     run_dir = Path(run_dir)
-    d = load_run(run_dir / 'bag', machine)
+    d = load_run(Path(bag) if bag is not None else run_dir / 'bag', machine, namespace)
     plant = json.loads((run_dir / 'plant_summary.json').read_text())
     sup = plant['supervisor']
     report: dict[str, Any] = {
@@ -381,7 +388,8 @@ def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str,
                        for e in report_events(sup['events'])],
             'realtime': plant['realtime'],
         },
-        'recording': {'path': 'bag', 'messages': d.topic_counts,
+        'recording': {'path': os.path.relpath(bag, run_dir) if bag is not None else 'bag',
+                      'messages': d.topic_counts,
                       'published_by_plant': plant['published']},
     }
     if plots:

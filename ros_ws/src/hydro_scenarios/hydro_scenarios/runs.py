@@ -19,6 +19,7 @@ import sys
 import time
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from hydro_scenarios.orchestration import (DISCOVERY_RANGES, LOCAL, TRANSPORTS, Discovery, Host,
                                            NodeSet, ScenarioError, install_signal_handlers)
@@ -199,6 +200,58 @@ def controller_params(args, family: str, controller_id: str, params_file: str = 
     return params
 
 
+def start_loop(nodes: NodeSet, args, mi, controllers: list[dict], *, summary_path: Path,
+               seed: int, n_ctrl: int, n_rec: int, recorder_clock_subs: int, remote: Host,
+               prefix: dict[str, tuple[str, ...]], tag: str = '',
+               remaps: dict[str, str] | None = None) -> None:
+    """Start the plant, the reference and ``controllers`` of one machine (interface ``mi``:
+    its nodes run in ``mi.namespace``). ``n_ctrl`` controllers and ``n_rec`` recorders are
+    waited for before time starts (``recorder_clock_subs``: the /clock subscriptions of a
+    recorder); ``tag`` suffixes the children's names (``plant_crane2``), ``remaps`` go to
+    every node (a machine's own clock)."""
+    lockstep = args.mode == 'lockstep'
+    machine, namespace = mi.machine, mi.namespace
+    sfx = f'_{tag}' if tag else ''
+    nodes.start(f'plant{sfx}', 'hydro_plants.plant_node', {
+        'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
+        'duration': args.duration, 'seed': seed, 'params_file': args.plant_params,
+        'preset': args.preset, 'load': args.load, 'watchdog_periods': args.watchdog_periods,
+        'summary_path': str(summary_path),
+        'min_state_subscribers': n_ctrl + n_rec + (0 if lockstep else 1),
+        # the reference's tick subscription (made once its output is matched) and the
+        # recorder's
+        'min_clock_subscribers': (1 + recorder_clock_subs * n_rec) if lockstep else 0,
+        'min_topic_subscribers': n_rec,
+        'required_subscriber': 'hydro_recorder' if n_rec else '',
+    }, namespace=namespace, ends_run=True, prefix=prefix.get('plant', ()), remaps=remaps)
+    nodes.start(f'reference{sfx}', 'hydro_controllers.reference_node', {
+        'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
+        'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec},
+        namespace=namespace, host=remote, prefix=prefix.get('reference', ()), remaps=remaps)
+    for c in controllers:
+        start_controller(nodes, args, mi, c, c.get('warmup', 0), remote, prefix, sfx, remaps)
+
+
+def start_controller(nodes: NodeSet, args, mi, c: dict, warmup: int, remote: Host,
+                     prefix: dict[str, tuple[str, ...]], sfx: str = '',
+                     remaps: dict[str, str] | None = None) -> None:
+    """Start one controller node (``c``: family, id, params_file, activate_at, channels)."""
+    nodes.start(f"controller_{c['id']}{sfx}", 'hydro_controllers.controller_node',
+                controller_params(args, c['family'], c['id'], c.get('params_file', ''),
+                                  c.get('activate_at', -1.0), warmup, machine=mi.machine,
+                                  channels=c.get('channels')),
+                namespace=mi.namespace, node_name=f"controller_{c['id']}", host=remote,
+                prefix=prefix.get('controller', ()), remaps=remaps)
+
+
+def fleet_namespaces(machine: str, count: int) -> list[str]:
+    """The namespaces of ``count`` machines of one kind in one domain: the machine's own
+    namespace numbered, ``/crane1``, ``/crane2``, ..."""
+    from hydro_msgs_py.interfaces import machine_interface
+    base = machine_interface(machine).namespace
+    return [f'{base}{i + 1}' for i in range(count)]
+
+
 def run_machine(args, out: Path, controllers: list[dict], machine: str, record: bool = True,
                 quiet: bool = False, on_progress=None) -> dict:
     """Run one closed-loop node set of ``machine`` (recorder, plant, reference, controllers)
@@ -211,10 +264,41 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     duration, seed, plant_params, preset, load, watchdog_periods, trajectory, domain_id, and
     may have the arguments of :func:`add_host_args` (the reference and controllers on
     another host)."""
+    return _run_node_set(args, out, controllers, machine, 0, record, quiet, on_progress)[0]
+
+
+def run_fleet(args, out: Path, controllers: list[dict], machine: str, count: int,
+              record: bool = True, quiet: bool = False, on_progress=None) -> list[dict]:
+    """Run ``count`` independent closed loops of ``machine`` in one ROS domain, machine i
+    (from 1) in namespace ``<machine namespace>i`` (:func:`fleet_namespaces`) with its own
+    plant, reference, ``controllers``, simulation clock (``<ns>/clock``, remapped from
+    ``/clock``) and sensor-noise seed (``args.seed + i - 1``), and one recorder for all of
+    them (``bag/``; wall-clock log times, as there is no one simulation time; every message
+    keeps its machine's stamps). Plant summaries in ``<out>/<machine i's name>/``; returns
+    them in machine order. Arguments as :func:`run_machine`."""
+    if count < 1:
+        raise ScenarioError(f'--count must be at least 1, not {count}')
+    return _run_node_set(args, out, controllers, machine, count, record, quiet, on_progress)
+
+
+def _run_node_set(args, out: Path, controllers: list[dict], machine: str, count: int,
+                  record: bool, quiet: bool, on_progress) -> list[dict]:
+    """:func:`run_machine` (``count`` 0: the machine in its own namespace, recorded in
+    simulation time in lockstep) and :func:`run_fleet` (``count`` machines)."""
     from hydro_msgs_py.interfaces import machine_interface
     from hydro_scenarios.graph_monitor import GraphMonitor, check_domain_free
-    mi = machine_interface(machine)
-    namespace = mi.namespace
+    base = machine_interface(machine)
+    lockstep = args.mode == 'lockstep'
+    # per machine: interface, tag, summary path, seed, remappings
+    loops: list[tuple[Any, str, Path, int, dict[str, str]]] = []
+    if count == 0:     # one machine: its own namespace and /clock
+        loops.append((base, '', out / 'plant_summary.json', args.seed, {}))
+    else:
+        for i, ns in enumerate(fleet_namespaces(machine, count)):
+            tag = ns.strip('/').replace('/', '_')
+            (out / tag).mkdir(parents=True, exist_ok=True)
+            loops.append((base.in_namespace(ns), tag, out / tag / 'plant_summary.json',
+                          args.seed + i, {'/clock': f'{ns}/clock'}))
     discovery = discovery_of(args)
     remote = remote_host(args, discovery)
     prefix = node_prefixes(args)
@@ -223,54 +307,46 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     install_signal_handlers(nodes)
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, flush=True))
     where = '' if remote.local else f'; reference and controllers via {" ".join(remote.prefix)}'
+    many = f'; {count} machines, {loops[0][0].namespace} .. {loops[-1][0].namespace}' \
+        if count else ''
     say(f'scenario: run folder {out}  (ROS_DOMAIN_ID={nodes.domain_id}, '
-        f'{discovery.describe()}{where})')
+        f'{discovery.describe()}{where}{many})')
     try:
         monitor = GraphMonitor(nodes.env)
-        monitor.watch_status(mi.plant_status)
+        for mi, *_ in loops:
+            monitor.watch_status(mi.plant_status)
     except Exception as exc:   # rclpy could not join the domain: nothing has started yet
         nodes.stop()
         raise ScenarioError(f'the scenario could not join ROS domain {nodes.domain_id}: '
                             f'{exc}') from None
     initial = [c for c in controllers if not c.get('start_delay_s')]
     later = [c for c in controllers if c.get('start_delay_s')]
-    lockstep = args.mode == 'lockstep'
     # controllers that join within the start-up phase are waited for too: otherwise one of
     # them could be counted in place of an initial controller that is not attached yet
     n_ctrl = len(initial) + len([c for c in later if c['start_delay_s'] < 2.0])
     try:
-        if record:
+        if record and count == 0:
             # lockstep: log times in simulation time (as `ros2 bag record --use-sim-time`),
             # /clock expected; realtime: wall-clock log times and no /clock to expect
             nodes.start('recorder', 'hydro_recording.recorder_node',
                         {'output': str(out / 'bag'), 'machine': machine,
-                         'use_sim_time': lockstep}, namespace=namespace,
+                         'use_sim_time': lockstep}, namespace=base.namespace,
                         prefix=prefix.get('recorder', ()))
-        summary_path = out / 'plant_summary.json'
-        n_rec = 1 if record else 0
-        nodes.start('plant', 'hydro_plants.plant_node', {
-            'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
-            'duration': args.duration, 'seed': args.seed, 'params_file': args.plant_params,
-            'preset': args.preset, 'load': args.load, 'watchdog_periods': args.watchdog_periods,
-            'summary_path': str(summary_path),
-            'min_state_subscribers': n_ctrl + n_rec + (0 if lockstep else 1),
-            # the reference's tick subscription (made once its output is matched) and the
-            # recorder's two: its time source's and the recorded /clock
-            'min_clock_subscribers': (1 + 2 * n_rec) if lockstep else 0,
-            'min_topic_subscribers': n_rec,
-            'required_subscriber': 'hydro_recorder' if record else '',
-        }, namespace=namespace, ends_run=True, prefix=prefix.get('plant', ()))
-        nodes.start('reference', 'hydro_controllers.reference_node', {
-            'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
-            'trajectory': args.trajectory, 'min_subscribers': n_ctrl + n_rec},
-            namespace=namespace, host=remote, prefix=prefix.get('reference', ()))
-        for c in initial:
-            nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
-                        controller_params(args, c['family'], c['id'], c.get('params_file', ''),
-                                          c.get('activate_at', -1.0), c.get('warmup', 0),
-                                          machine=machine, channels=c.get('channels')),
-                        namespace=namespace, node_name=f"controller_{c['id']}", host=remote,
-                        prefix=prefix.get('controller', ()))
+        elif record:
+            # several machines: several time lines, so wall-clock log times; each machine's
+            # topics and its own clock (lockstep)
+            topics = [t for mi, *_ in loops for t in mi.all_topics() if t != mi.clock]
+            topics += [remaps['/clock'] for *_, remaps in loops] if lockstep else []
+            nodes.start('recorder', 'hydro_recording.recorder_node',
+                        {'output': str(out / 'bag'), 'topics': topics},
+                        prefix=prefix.get('recorder', ()))
+        for mi, tag, summary_path, seed, remaps in loops:
+            start_loop(nodes, args, mi, initial, summary_path=summary_path, seed=seed,
+                       n_ctrl=n_ctrl, n_rec=1 if record else 0,
+                       # one machine: the recorder's time source's /clock subscription and
+                       # the recorded /clock; several: the recorded <ns>/clock only
+                       recorder_clock_subs=1 if count else 2, remote=remote, prefix=prefix,
+                       tag=tag, remaps=remaps)
         t_start = time.monotonic()
         pending = list(later)
         state = {'last': -1.0}
@@ -280,14 +356,9 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
                 if time.monotonic() - t_start >= c['start_delay_s']:
                     pending.remove(c)
                     say(f"scenario: starting controller {c['id']} ({c['family']})")
-                    nodes.start(f"controller_{c['id']}", 'hydro_controllers.controller_node',
-                                controller_params(args, c['family'], c['id'],
-                                                  c.get('params_file', ''),
-                                                  c.get('activate_at', -1.0),
-                                                  c.get('warmup', 50), machine=machine,
-                                                  channels=c.get('channels')),
-                                namespace=namespace, node_name=f"controller_{c['id']}",
-                                host=remote, prefix=prefix.get('controller', ()))
+                    for mi, tag, _, _, remaps in loops:
+                        start_controller(nodes, args, mi, c, c.get('warmup', 50), remote,
+                                         prefix, f'_{tag}' if tag else '', remaps)
             t = monitor.progress()
             if on_progress is not None and t is not None:
                 on_progress(nodes, t)
@@ -301,8 +372,9 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
                       end='' if tty else '\n', file=sys.stderr, flush=True)
 
         # start-up (the plant waits up to 60 s for the graph) plus the run: realtime takes
-        # `duration` wall seconds, lockstep runs about real time (a loaded machine: slower)
-        nodes.wait(timeout=120 + 30 * args.duration, progress=progress)
+        # `duration` wall seconds, lockstep runs about real time (a loaded machine: slower;
+        # several machines share the cores)
+        nodes.wait(timeout=120 + 30 * args.duration * max(1, count), progress=progress)
         if not quiet and sys.stderr.isatty():
             print(file=sys.stderr)
         if record:
@@ -315,4 +387,4 @@ def run_machine(args, out: Path, controllers: list[dict], machine: str, record: 
     rec = next((c for c in nodes.children if c.name == 'recorder'), None)
     if rec is not None and rec.returncode not in (0, None):
         raise ScenarioError(f'recorder exited with {rec.returncode}; see {rec.log}')
-    return json.loads(summary_path.read_text())
+    return [json.loads(summary_path.read_text()) for _, _, summary_path, _, _ in loops]
