@@ -28,6 +28,14 @@ Sections (``--sections``, default all):
   graph, no traceback. A file that leaves keys or a section out is not bad: every file entry
   has a documented default (the machine's parameter spec), so such a file is accepted and
   the node starts (checked too).
+* ``commands``: the crane's lockstep closed loop (10 s, recorder on, in this process) with a
+  rogue publisher beside the controller (``rogue_commands.py``) answering every 10th
+  measurement with one kind of bad command: NaN, inf, a wrong number of values, an unknown
+  channel, a stale stamp, a future stamp, bytes that are no JointState; and two controllers
+  answering every period at once. Survived = the plant finishes, its state stays finite, the
+  healthy controller's tracking RMSE stays within 3x (+ 1 mrad) of the run without the faults
+  (nothing bad was integrated), the plant's summary counts the kind, the recording holds
+  every measurement, no process or shared-memory segment is left.
 
 Exit codes: 0 every case survived, 1 some case did not (the summary says which), 2 bad
 arguments.
@@ -427,11 +435,129 @@ def bad_params(tmp: Path) -> list[dict]:
     return rows
 
 
+ROGUE = HERE / 'rogue_commands.py'
+# which counter of the plant's summary shows that it met a kind of bad command (lockstep): a
+# non-finite value answering first is rejected, one answering after the controller is a
+# duplicate (the first answer of a stamp wins), one after the period is done is late; an old
+# stamp answers a period already done
+NOTICED = {
+    'nan': lambda s: (s['supervisor']['rejected_nonfinite'] + s['duplicate_commands']
+                      + s['late_commands']),
+    'inf': lambda s: (s['supervisor']['rejected_nonfinite'] + s['duplicate_commands']
+                      + s['late_commands']),
+    'length': lambda s: s['supervisor']['wrong_length'],
+    'names': lambda s: s['supervisor']['wrong_length'],
+    'stale': lambda s: s['late_commands'],
+    'future': lambda s: s['supervisor']['stale'],
+    'garbage': lambda s: s['malformed_commands'],
+}
+
+
+def _closed_loop(out: Path, controllers: list[dict], on_progress=None) -> tuple[dict, dict]:
+    """A 10 s lockstep crane run (recorder on) in this process: (plant summary, report); the
+    rogue publisher, started once the run is under way, needs a few seconds to join."""
+    from types import SimpleNamespace
+
+    from hydro_scenarios.run_report import write_run_report
+    from hydro_scenarios.runs import run_machine
+    args = SimpleNamespace(mode='lockstep', rate=1000.0, duration=10.0, seed=0, plant_params='',
+                           preset='nominal', load='', watchdog_periods=10, trajectory='',
+                           domain_id=None)
+    s = run_machine(args, out, controllers, MACHINE, quiet=True, on_progress=on_progress)
+    rep = write_run_report(out, {'title': out.name}, MACHINE, plots=False)
+    return s, rep
+
+
+def _lost(s: dict, rep: dict) -> int:
+    """Measurements the plant published that the recording lacks."""
+    recorded = rep['recording']['messages']
+    return sum(max(0, n - recorded.get(t, 0)) for t, n in s['published'].items())
+
+
+def _command_problems(s: dict, rep: dict, clean_rmse: float) -> list[str]:
+    """What a run with bad commands beside its controller must not show."""
+    problems = []
+    if not s['finished']:
+        problems.append(f"the plant did not finish: {s['failure']}")
+    if not all(math.isfinite(v) for v in s['final_state'].values()):
+        problems.append(f"non-finite plant state {s['final_state']}")
+    rmse = rep['metrics']['rmse']
+    # the healthy controller still tracks: bad commands were not integrated
+    if rmse is None or not math.isfinite(rmse) or rmse > 3 * clean_rmse + 1e-3:
+        problems.append(f'tracking RMSE {rmse} against {clean_rmse:.5f} without the faults')
+    return problems
+
+
+def bad_commands(tmp: Path) -> list[dict]:
+    """Malformed commands beside a healthy controller, and two controllers at once."""
+    from hydro_scenarios.orchestration import ScenarioError
+    rows = []
+    ctrl = [{'family': 'smc1_sd', 'id': 'smc1_sd'}]
+    s, rep = _closed_loop(tmp / 'cmd-clean', ctrl)
+    clean = rep['metrics']['rmse']
+    for kind in NOTICED:
+        out = tmp / f'cmd-{kind}'
+        before = zombies()
+        r: dict = {'case': 'bad commands', 'run': kind, 'problems': []}
+
+        def start_rogue(nodes, t, kind=kind):
+            if not any(c.name == 'rogue' for c in nodes.children):
+                nodes.start_cmd('rogue', [PY, str(ROGUE), '--machine', MACHINE,
+                                          '--kind', kind])
+        try:
+            s, rep = _closed_loop(out, ctrl, start_rogue)
+        except ScenarioError as exc:
+            r['problems'].append(f'the run failed: {str(exc)[:300]}')
+            rows.append(r)
+            continue
+        lines = (out / 'logs' / 'rogue.log').read_text(errors='replace').strip().splitlines()
+        sent = json.loads(lines[-1])['sent'] if lines and lines[-1].startswith('{') else 0
+        noticed = NOTICED[kind](s)
+        r['problems'] += _command_problems(s, rep, clean)
+        if sent == 0:
+            r['problems'].append('the rogue publisher sent nothing')
+        elif noticed == 0:
+            r['problems'].append(f'{sent} {kind} commands sent, none counted by the plant')
+        r['lost'] = _lost(s, rep)
+        if r['lost']:
+            r['problems'].append(f"{r['lost']} measurements missing from the recording")
+        r['problems'] += reap(out)
+        if [p for p in zombies() - before if p.endswith(('_el', '_sl'))]:
+            r['problems'].append('shared-memory segments left')
+        r['message'] = (f"{kind}: {sent} sent, {noticed} counted by the plant, RMSE "
+                        f"{1e3 * rep['metrics']['rmse']:.3f} mrad (clean {1e3 * clean:.3f})")
+        rows.append(r)
+        print(f"fault_injection: bad commands {kind}: "
+              f"{'survived' if not r['problems'] else '; '.join(r['problems'])}",
+              file=sys.stderr, flush=True)
+    # two controllers answering every period at once (no claim between them): the plant
+    # takes the first answer of each stamp, counts the other as a duplicate, misses nothing
+    out = tmp / 'cmd-two'
+    r = {'case': 'bad commands', 'run': 'two controllers', 'problems': []}
+    try:
+        s, rep = _closed_loop(out, ctrl + [{'family': 'pid', 'id': 'pid'}])
+        r['problems'] += _command_problems(s, rep, clean)
+        if set(s['controllers']) != {'smc1_sd', 'pid'}:
+            r['problems'].append(f"commands seen from {sorted(s['controllers'])}")
+        if s['supervisor']['missed_periods']:
+            r['problems'].append(f"{s['supervisor']['missed_periods']} missed periods")
+        r['lost'] = _lost(s, rep)
+        answers = ', '.join(f"{c} {v['count']}" for c, v in sorted(s['controllers'].items()))
+        r['message'] = (f"two controllers: answers {answers}, {s['duplicate_commands']} "
+                        f"duplicates, of {s['periods']} periods, RMSE "
+                        f"{1e3 * rep['metrics']['rmse']:.3f} mrad")
+    except ScenarioError as exc:
+        r['problems'].append(f'the run failed: {str(exc)[:300]}')
+    r['problems'] += reap(out)
+    rows.append(r)
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog=__doc__.split('\n\n', 1)[1])
-    sections = ('kill', 'back_to_back', 'recordings', 'params')
+    sections = ('kill', 'back_to_back', 'recordings', 'params', 'commands')
     ap.add_argument('--sections', nargs='+', choices=sections, default=list(sections))
     ap.add_argument('--runs', type=int, default=20, help='kill runs per node (default 20)')
     ap.add_argument('--nodes', nargs='+', choices=NODES, default=list(NODES))
@@ -451,6 +577,8 @@ def main(argv=None) -> int:
             rows += bad_params(tmp)
         if 'recordings' in args.sections:
             rows += recordings(tmp)
+        if 'commands' in args.sections:
+            rows += bad_commands(tmp)
         if 'kill' in args.sections:
             for node in args.nodes:
                 for i in range(args.runs):
@@ -481,7 +609,8 @@ def main(argv=None) -> int:
         print(f"not survived: {r['case']} / {r['run']}: {'; '.join(r['problems'])}")
     for r in rows:
         if r.get('message') and not r['problems']:
-            print(f"  {r['case']} / {r['run']}: exit {r['exit']}: {r['message']}")
+            code = f"exit {r['exit']}: " if 'exit' in r else ''
+            print(f"  {r['case']} / {r['run']}: {code}{r['message']}")
     print(f'\n{len(rows) - len(failed)} of {len(rows)} cases survived')
     return 1 if failed else 0
 

@@ -24,13 +24,15 @@ NS = 1_000_000_000
 T_WALL = 1_765_000_000 * NS       # a wall-clock epoch, as realtime stamps are
 
 
-def _fake_run(run_dir: Path, realtime: bool, n: int = 2000, h_ns: int = 1_000_000) -> None:
+def _fake_run(run_dir: Path, realtime: bool, n: int = 2000, h_ns: int = 1_000_000,
+              garbage_every: int = 0) -> None:
     """A crane run folder as the scenario leaves it: bag + plant_summary.json.
 
     realtime: measurement stamps on the wall clock with jitter; the reference answers the
     measurement stamped s with the trajectory at s + h stamped s + h (the reference node's
     realtime rule), so no reference stamp equals a measurement stamp. lockstep: all stamps
-    k h from 0."""
+    k h from 0. ``garbage_every``: every so many periods also bytes that are no JointState on
+    the command topic (a misbehaving publisher's, recorded as they came)."""
     mi = machine_interface('forestry_crane')
     rng = np.random.default_rng(1)
     w = Rosbag2McapWriter(run_dir / 'bag')
@@ -60,6 +62,8 @@ def _fake_run(run_dir: Path, realtime: bool, n: int = 2000, h_ns: int = 1_000_00
         for p in mi.pressures:
             w.write(tid[mi.pressure(p)], s, fp[p].encode(s, 30e5))
         w.write(tid[mi.command], s + 10, cmd.encode(s, [0.1 * math.sin(t_s)]))
+        if garbage_every and k % garbage_every == 5:
+            w.write(tid[mi.command], s + 20, b'\x00\x01\x00\x00\x05\x00\x00')
         rs = s + h_ns if realtime else s
         pts = [([traj((rs - t0) / NS)], [0.0], [0.0]), ([traj((rs - t0 + h_ns) / NS)], [0.0],
                                                         [0.0])]
@@ -95,6 +99,23 @@ def test_report_on_realtime_and_lockstep_stamps(tmp_path, realtime):
         assert 'deadline misses' in md and 'command age' in md and '3 of 2000' in md
     for f in ('tracking.png', 'error.png', 'command.png', 'pressures.png'):
         assert (tmp_path / f).stat().st_size > 1000
+
+
+def test_undecodable_messages_are_skipped_and_counted(tmp_path):
+    """A recording holding bytes that are no message of the topic's type (a rogue command
+    publisher's, recorded as ros2 bag records them): the report and the identification's
+    reader skip those and count them; everything else reads as without them."""
+    from hydro_identification.signals import load_signals
+    _fake_run(tmp_path / 'clean', False)
+    _fake_run(tmp_path / 'bad', False, garbage_every=100)
+    clean = write_run_report(tmp_path / 'clean', {'title': 't'}, 'forestry_crane', plots=False)
+    bad = write_run_report(tmp_path / 'bad', {'title': 't'}, 'forestry_crane', plots=False)
+    assert bad['recording']['undecodable'] == {'/crane/command': 20}
+    assert clean['recording']['undecodable'] == {}
+    assert bad['metrics'] == clean['metrics']
+    sig = load_signals(tmp_path / 'bad' / 'bag')      # the machine found from the topics
+    assert sig['command'].n_raw == 2020 and sig['command'].missing == 20
+    assert sig['command'].n == 2000 and sig['position'].missing == 0
 
 
 def test_join_reference_interpolates_and_leaves_gaps_unknown():

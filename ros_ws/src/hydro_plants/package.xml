@@ -7,6 +7,7 @@
   <maintainer email="hydro@example.org">hydro developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>hydro_msgs_py</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -62,6 +62,7 @@ import numpy as np
 import yaml
 
 from hydro_recording.bag import Recording, open_recording
+from hydro_recording.errors import RecordingError
 from .errors import (FieldNotFoundError, MapError, SignalDataError, SignalTopicNotFoundError)
 
 TimeBase = Literal['header', 'log']
@@ -508,6 +509,7 @@ class Signal:
     value: np.ndarray
     n_raw: int                  # messages on the topic
     missing: int                # messages in which the field was absent (e.g. short array)
+    #                             or that could not be decoded (bytes that are no message)
     nonfinite: int              # NaN/inf values dropped
     out_of_order: int           # messages stamped earlier than the one before them
     duplicates: int             # messages whose stamp an earlier message had (dropped)
@@ -691,12 +693,21 @@ def load_signals(recording_path: 'str | Path | Recording',
     first_problem: dict[str, str] = {}
     types = {t: rec.topics[t].type for t in by_topic}
     decode = rec.decode
+    undecodable: dict[str, int] = {t: 0 for t in by_topic}
 
     for raw in rec.raw_messages(list(by_topic)):
         topic = raw.topic
         tspecs = by_topic[topic]
-        msg = decode(types[topic], raw.data)
         n_raw[topic] += 1
+        try:
+            msg = decode(types[topic], raw.data)
+        except RecordingError:
+            # bytes that are no message of the type (a rogue publisher's, recorded as they
+            # came): no field can be read from it
+            undecodable[topic] += 1
+            for spec in tspecs:
+                missing[spec.name] += 1
+            continue
         header = getattr(msg, 'header', None)
         stamp = getattr(header, 'stamp', None)
         hs = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec) if stamp is not None else None
@@ -746,6 +757,9 @@ def load_signals(recording_path: 'str | Path | Recording',
             if spec.optional and signals is None:
                 skipped[name] = f'field {spec.field} absent in all messages'
                 continue
+            if topic not in first_msg:
+                raise SignalDataError(f'signal {name!r}: none of the {n_raw[topic]} messages '
+                                      f'of {topic} could be decoded as {types[topic]}')
             raise _field_error(spec, types[topic], first_msg[topic],
                                f'{first_problem.get(name, "absent")} (in all '
                                f'{n_raw[topic]} messages)')

@@ -121,6 +121,13 @@ def plant_parameters(namespace: str = '') -> dict[str, Param]:
                                   'periods) accepted in realtime'),
         'lockstep_timeout': Param(0.5, number(positive=True, unit='seconds'),
                                   'lockstep: longest wall-time wait for the command of a period'),
+        'start_gate': Param('', text(note='a topic name; empty = none'),
+                            'a topic (std_msgs/msg/Empty, transient local) the plant subscribes '
+                            'to once its graph is connected and whose first message starts '
+                            'its time: several machines started together'),
+        'ack_timeout': Param(5.0, number(positive=True, unit='seconds'),
+                             'at the end, longest wait for every reliable subscriber (the '
+                             'recorder) to acknowledge the last messages'),
         'start_timeout': Param(60.0, number(positive=True, unit='seconds'),
                                'longest wait for the graph to connect (and, in lockstep, for '
                                'the answer to period 0)'),
@@ -152,6 +159,8 @@ class PlantNode(Node):
         self.rate, self.duration, self.seed = v['control_rate'], v['duration'], v['seed']
         self.watchdog_periods = v['watchdog_periods']
         self.lockstep_timeout, self.start_timeout = v['lockstep_timeout'], v['start_timeout']
+        self.ack_timeout = v['ack_timeout']
+        self.start_gate = v['start_gate']
         self.min_state_subs = v['min_state_subscribers']
         self.min_clock_subs = v['min_clock_subscribers']
         self.min_topic_subs = v['min_topic_subscribers']
@@ -391,7 +400,25 @@ class PlantNode(Node):
                                 f'subscribers (needs {self.min_state_subs})')
                 return False
             self.spinner.spin_once(0.05)
-        return True
+        return self.wait_for_gate(deadline)
+
+    def wait_for_gate(self, deadline: float) -> bool:
+        """With ``start_gate``: subscribe to it now (the subscription tells whoever opens the
+        gate that this plant is ready) and wait for its first message."""
+        if not self.start_gate:
+            return True
+        from std_msgs.msg import Empty
+        opened: list[bool] = []
+        self.create_subscription(Empty, self.start_gate, lambda _msg: opened.append(True),
+                                 qos.latched_qos())
+        self.get_logger().info(f'connected; waiting for the start gate {self.start_gate}')
+        while rclpy.ok() and not opened:
+            if time.monotonic() > deadline:
+                self.failure = (f'the start gate {self.start_gate} was not opened within '
+                                f'{self.start_timeout:.0f} s')
+                return False
+            self.spinner.spin_once(0.05)
+        return bool(opened)
 
     # --- loops ------------------------------------------------------------------------
     def n_periods(self) -> int | None:
@@ -518,10 +545,11 @@ class PlantNode(Node):
                 oldest = stamp if oldest is None else min(oldest, stamp)
         return None if oldest is None else (values, oldest)
 
-    def wait_for_acks(self, timeout_s: float = 5.0) -> bool:
-        """Before exiting, wait (at most ``timeout_s``) until every reliable subscriber has
-        acknowledged what was published: a slow recorder would otherwise lose the samples
-        still in flight when this process (and its DDS writers) goes away."""
+    def wait_for_acks(self, timeout_s: float) -> bool:
+        """Before exiting, wait (at most ``timeout_s``, the ``ack_timeout`` parameter) until
+        every reliable subscriber has acknowledged what was published: a slow recorder would
+        otherwise lose the samples still in flight when this process (and its DDS writers)
+        goes away."""
         from rclpy.duration import Duration
         deadline = time.monotonic() + timeout_s
         pubs = [self.pub_clock, self.pub_js, *self.pub_p.values(), *self.pub_tq, self.pub_status]
@@ -600,7 +628,7 @@ def main(argv: list[str] | None = None) -> int:
                 log.info(f'finished {node.k} periods in {wall:.2f} s wall '
                          f'({node.k / max(wall, 1e-9):.0f} periods/s, '
                          f'{node.simulated_s():.3f} s simulated)')
-                if not node.wait_for_acks():
+                if not node.wait_for_acks(node.ack_timeout):
                     log.warning('not every subscriber acknowledged the last messages')
     except node_params.startup_errors() as exc:
         print(f'plant_node: {node_params.startup_error_text(exc)}', file=sys.stderr)

@@ -543,16 +543,26 @@ class Recording:
             raise RecordingError(f'cannot decode a {msgtype} message '
                                  f'({type(exc).__name__}: {exc})') from None
 
-    def messages(self, topic: str, *, strict: bool = False) -> Iterator[BagMessage]:
+    def messages(self, topic: str, *, strict: bool = False,
+                 undecodable: list[int] | None = None) -> Iterator[BagMessage]:
         """Decoded messages of ``topic``: ``(log_time_ns, header_stamp_ns, message)``.
 
         Raises TopicNotFoundError for a topic that is not recorded; see :meth:`raw_messages`
-        for damaged files and ``strict``.
+        for damaged files and ``strict``. A message whose bytes are no message of the
+        topic's type (a misbehaving publisher's, recorded as it came) raises
+        :class:`RecordingError`, or, with ``undecodable`` (a list), is skipped and its log time
+        appended there.
         """
         info = self.topic(topic)
         decode = self.decode
         for raw in self.raw_messages([topic], strict=strict):
-            msg = decode(info.type, raw.data)
+            try:
+                msg = decode(info.type, raw.data)
+            except RecordingError:
+                if undecodable is None:
+                    raise
+                undecodable.append(raw.log_time_ns)
+                continue
             yield BagMessage(raw.log_time_ns, _header_stamp_ns(msg), msg)
 
     # -- description -------------------------------------------------------------------------

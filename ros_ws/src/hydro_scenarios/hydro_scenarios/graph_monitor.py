@@ -70,6 +70,7 @@ class GraphMonitor:
                     os.environ[k] = v
         self._lock = threading.Lock()
         self._t: dict[str, float] = {}     # status topic -> run time of its newest status
+        self._gate: Any = None              # (publisher, topic, message type) of start_gate
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, name='graph-monitor', daemon=True)
@@ -108,6 +109,23 @@ class GraphMonitor:
         several plants, that of the one furthest behind among those heard from."""
         with self._lock:
             return min(self._t.values()) if self._t else None
+
+    # --- a common start ----------------------------------------------------------------
+    def start_gate(self, topic: str) -> None:
+        """Offer the start gate ``topic`` (see the plant's ``start_gate`` parameter)."""
+        from std_msgs.msg import Empty
+        from hydro_msgs_py import qos
+        self._gate = (self.node.create_publisher(Empty, topic, qos.latched_qos()), topic, Empty)
+
+    def gate_waiters(self) -> int:
+        """How many plants are ready and waiting at the gate (its subscribers)."""
+        return len(self.node.get_subscriptions_info_by_topic(self._gate[1]))
+
+    def open_gate(self) -> None:
+        """Start every plant waiting at the gate (transient local: one that subscribes a
+        moment later gets it too)."""
+        pub, _, empty = self._gate
+        pub.publish(empty())
 
     # --- the domain check --------------------------------------------------------------
     def other_nodes(self, wait_s: float = 2.0) -> list[str]:

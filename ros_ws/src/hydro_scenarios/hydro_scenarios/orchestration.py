@@ -114,15 +114,18 @@ ROS_VARS = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_STATIC_PEERS'
             'FASTDDS_BUILTIN_TRANSPORTS', 'FASTRTPS_DEFAULT_PROFILES_FILE', 'RMW_IMPLEMENTATION',
             'PYTHONUNBUFFERED', 'RCUTILS_COLORIZED_OUTPUT')
 
-# Fast DDS defaults for runs beyond this host. A reliable writer repairs a lost sample when a
-# reader answers its heartbeat; Fast DDS's default heartbeat period is 3 s, so on a link that
-# loses packets one lost measurement stalled a lockstep period for up to 3 s (past the plant's
-# lockstep timeout: a missed period, a different recording) and left a realtime recorder
-# seconds behind. 50 ms repairs a loss within a few periods' time at the cost of one small
-# heartbeat message per writer and reader every 50 ms.
-NETWORK_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
+# Fast DDS defaults of every node of a run. A reliable writer repairs a lost sample when a
+# reader answers its heartbeat, and the reader delivers nothing of that topic after the gap
+# until then; Fast DDS's default heartbeat period is 3 s. Samples are lost on a link that
+# loses packets, and on one busy host too, when a slow reader's shared-memory port is full
+# (several machines on two cores: one plant's joint_torque stuck for seconds behind such a
+# gap, lost when the plant exited; lockstep periods stalled past the plant's lockstep
+# timeout: a missed period, a different recording). 50 ms repairs a loss within a few
+# periods' time at the cost of one small heartbeat message per writer with unacknowledged
+# samples every 50 ms.
+DDS_PROFILE = '''<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <publisher profile_name="hydro_network_writer" is_default_profile="true">
+  <publisher profile_name="hydro_writer" is_default_profile="true">
     <times>
       <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
     </times>
@@ -245,11 +248,10 @@ class NodeSet:
         while True:
             self.domain_id, self._lock = reserve_domain(preferred, frozenset(busy))
             self.env = ros_env(self.domain_id, self.localhost, self.discovery)
-            self.profile_file = self.run_dir / 'params' / 'fastdds_network.xml'
-            if (self.discovery is not None and self.discovery.beyond_localhost
-                    and not os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')):
+            self.profile_file = self.run_dir / 'params' / 'fastdds.xml'
+            if not os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE'):
                 # a user's own profile file wins
-                self.profile_file.write_text(NETWORK_PROFILE)
+                self.profile_file.write_text(DDS_PROFILE)
                 self.env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(self.profile_file)
             why = self.check_domain(self.domain_id, self.env) if self.check_domain else None
             if why is None:
@@ -284,7 +286,7 @@ class NodeSet:
         if not host.local:
             files = {str(pfile): text}
             if self.env.get('FASTRTPS_DEFAULT_PROFILES_FILE') == str(self.profile_file):
-                files[str(self.profile_file)] = NETWORK_PROFILE
+                files[str(self.profile_file)] = DDS_PROFILE
             cmd = host.command(cmd, self.env, files)
         return self.start_cmd(name, cmd, ends_run=ends_run)
 

@@ -48,6 +48,7 @@ class RunData:
     units: dict[str, str] = field(default_factory=dict)
     commands: dict[str, np.ndarray] = field(default_factory=dict)
     oscillation_pressure: str | None = None   # the pressure whose oscillation is reported
+    undecodable: dict[str, int] = field(default_factory=dict)  # topic -> messages skipped
 
 
 def _stamp(msg) -> int:
@@ -108,14 +109,20 @@ def load_run(bag_dir: Path, machine: str, namespace: str = '') -> RunData:
     mi = machine_interface(machine).in_namespace(namespace)
     rec = open_recording(bag_dir)
     js: dict[int, dict[str, float]] = {}
-    for _, _, msg in rec.messages(mi.joint_states):
+    bad: dict[str, list[int]] = {}      # topic -> log times of undecodable messages
+
+    def read(topic: str):
+        """The topic's messages; bytes that are no message of its type (a misbehaving
+        publisher's, recorded as they came) are skipped and counted."""
+        return rec.messages(topic, undecodable=bad.setdefault(topic, []))
+    for _, _, msg in read(mi.joint_states):
         js.setdefault(_stamp(msg), _by_name(list(msg.name), msg.position, mi.joints))
     stamps = np.array(sorted(js), dtype=np.int64)
     idx = {s: i for i, s in enumerate(stamps)}
     n = len(stamps)
     rst: list[int] = []
     rpo: dict[str, list[float]] = {j: [] for j in mi.joints}
-    for _, _, msg in rec.messages(mi.reference):
+    for _, _, msg in read(mi.reference):
         if len(msg.points) and len(msg.points[0].positions):
             vals = _by_name(list(msg.joint_names), msg.points[0].positions, mi.joints)
             rst.append(_stamp(msg))
@@ -128,7 +135,7 @@ def load_run(bag_dir: Path, machine: str, namespace: str = '') -> RunData:
             join = jn
     cmds = {c: np.full(n, np.nan) for c in mi.commands}
     src = [''] * n
-    for _, _, msg in rec.messages(mi.command):
+    for _, _, msg in read(mi.command):
         i = idx.get(_stamp(msg))
         if i is None or not len(msg.position):
             continue
@@ -141,14 +148,14 @@ def load_run(bag_dir: Path, machine: str, namespace: str = '') -> RunData:
     for name in mi.pressures:
         arr = np.full(n, np.nan)
         if mi.pressure(name) in rec.topics:
-            for _, _, msg in rec.messages(mi.pressure(name)):
+            for _, _, msg in read(mi.pressure(name)):
                 i = idx.get(_stamp(msg))
                 if i is not None:
                     arr[i] = float(msg.fluid_pressure)
         pressures[name] = arr
     claims = []
     if mi.active_controller in rec.topics:
-        for _, _, msg in rec.messages(mi.active_controller):
+        for _, _, msg in read(mi.active_controller):
             if len(msg.status):
                 claims.append({'t': _stamp(msg) / NS, 'controller': msg.status[0].name,
                                'message': msg.status[0].message})
@@ -166,7 +173,7 @@ def load_run(bag_dir: Path, machine: str, namespace: str = '') -> RunData:
     return RunData(t, positions[first], refs[first], cmds[channel], src, pressures, counts,
                    claims, first, units.get(first, ''), join,
                    getattr(mi, 'pressure_reference', 'gauge'), t0 / NS, positions, refs, units,
-                   cmds, osc)
+                   cmds, osc, {t: len(v) for t, v in bad.items() if v})
 
 
 def _tracking(position: np.ndarray, reference: np.ndarray, t: np.ndarray) -> dict[str, Any]:
@@ -390,6 +397,8 @@ def write_run_report(run_dir: Path, scenario: dict[str, Any], machine: str,
         },
         'recording': {'path': os.path.relpath(bag, run_dir) if bag is not None else 'bag',
                       'messages': d.topic_counts,
+                      # bytes that were no message of the topic's type (skipped)
+                      'undecodable': d.undecodable,
                       'published_by_plant': plant['published']},
     }
     if plots:

@@ -203,12 +203,18 @@ def controller_params(args, family: str, controller_id: str, params_file: str = 
 def start_loop(nodes: NodeSet, args, mi, controllers: list[dict], *, summary_path: Path,
                seed: int, n_ctrl: int, n_rec: int, recorder_clock_subs: int, remote: Host,
                prefix: dict[str, tuple[str, ...]], tag: str = '',
-               remaps: dict[str, str] | None = None) -> None:
+               remaps: dict[str, str] | None = None, ack_timeout: float = 5.0,
+               start_gate: str = '', start_timeout: float = 60.0,
+               lockstep_timeout: float = 0.5) -> None:
     """Start the plant, the reference and ``controllers`` of one machine (interface ``mi``:
     its nodes run in ``mi.namespace``). ``n_ctrl`` controllers and ``n_rec`` recorders are
     waited for before time starts (``recorder_clock_subs``: the /clock subscriptions of a
     recorder); ``tag`` suffixes the children's names (``plant_crane2``), ``remaps`` go to
-    every node (a machine's own clock)."""
+    every node (a machine's own clock); ``ack_timeout``: how long the plant waits at the end
+    for the recorder to acknowledge its last messages; ``start_gate``: the topic whose message
+    starts the plant's time once its graph is connected (several machines started together;
+    ``start_timeout`` for both); ``lockstep_timeout``: the plant's longest wait for the
+    command of a period."""
     lockstep = args.mode == 'lockstep'
     machine, namespace = mi.machine, mi.namespace
     sfx = f'_{tag}' if tag else ''
@@ -223,6 +229,8 @@ def start_loop(nodes: NodeSet, args, mi, controllers: list[dict], *, summary_pat
         'min_clock_subscribers': (1 + recorder_clock_subs * n_rec) if lockstep else 0,
         'min_topic_subscribers': n_rec,
         'required_subscriber': 'hydro_recorder' if n_rec else '',
+        'ack_timeout': ack_timeout, 'start_gate': start_gate, 'start_timeout': start_timeout,
+        'lockstep_timeout': lockstep_timeout,
     }, namespace=namespace, ends_run=True, prefix=prefix.get('plant', ()), remaps=remaps)
     nodes.start(f'reference{sfx}', 'hydro_controllers.reference_node', {
         'machine': machine, 'mode': args.mode, 'control_rate': args.rate,
@@ -242,6 +250,10 @@ def start_controller(nodes: NodeSet, args, mi, c: dict, warmup: int, remote: Hos
                                   channels=c.get('channels')),
                 namespace=mi.namespace, node_name=f"controller_{c['id']}", host=remote,
                 prefix=prefix.get('controller', ()), remaps=remaps)
+
+
+# the topic whose message starts the time of every machine of a run_fleet
+FLEET_GATE = '/hydro/start'
 
 
 def fleet_namespaces(machine: str, count: int) -> list[str]:
@@ -315,6 +327,8 @@ def _run_node_set(args, out: Path, controllers: list[dict], machine: str, count:
         monitor = GraphMonitor(nodes.env)
         for mi, *_ in loops:
             monitor.watch_status(mi.plant_status)
+        if count:
+            monitor.start_gate(FLEET_GATE)
     except Exception as exc:   # rclpy could not join the domain: nothing has started yet
         nodes.stop()
         raise ScenarioError(f'the scenario could not join ROS domain {nodes.domain_id}: '
@@ -346,12 +360,26 @@ def _run_node_set(args, out: Path, controllers: list[dict], machine: str, count:
                        # one machine: the recorder's time source's /clock subscription and
                        # the recorded /clock; several: the recorded <ns>/clock only
                        recorder_clock_subs=1 if count else 2, remote=remote, prefix=prefix,
-                       tag=tag, remaps=remaps)
+                       tag=tag, remaps=remaps,
+                       # one recorder takes every machine's messages on shared cores: it may
+                       # be seconds behind when a plant ends (the scenario stops the set at
+                       # once should it die)
+                       ack_timeout=60.0 if count else 5.0,
+                       # several machines start their time together, once every one is
+                       # connected (else the first ones run alone while the last start up)
+                       start_gate=FLEET_GATE if count else '',
+                       start_timeout=60.0 + 15.0 * count,
+                       # K loops share the cores: a period's answer may wait for K - 1 others
+                       lockstep_timeout=0.5 + 0.25 * count)
         t_start = time.monotonic()
         pending = list(later)
-        state = {'last': -1.0}
+        state = {'last': -1.0, 'gate': bool(count)}
 
         def progress():
+            if state['gate'] and monitor.gate_waiters() >= count:
+                state['gate'] = False
+                monitor.open_gate()
+                say(f'scenario: all {count} machines connected: time starts')
             for c in list(pending):
                 if time.monotonic() - t_start >= c['start_delay_s']:
                     pending.remove(c)
