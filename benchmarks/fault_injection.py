@@ -32,10 +32,13 @@ Sections (``--sections``, default all):
   rogue publisher beside the controller (``rogue_commands.py``) answering every 10th
   measurement with one kind of bad command: NaN, inf, a wrong number of values, an unknown
   channel, a stale stamp, a future stamp, bytes that are no JointState; and two controllers
-  answering every period at once. Survived = the plant finishes, its state stays finite, the
-  healthy controller's tracking RMSE stays within 3x (+ 1 mrad) of the run without the faults
-  (nothing bad was integrated), the plant's summary counts the kind, the recording holds
-  every measurement, no process or shared-memory segment is left.
+  answering every period at once (the same law started twice; two different laws). Survived
+  = the plant finishes, its state stays finite, the healthy controller's tracking RMSE stays
+  within 3x (+ 1 mrad) of the run without the faults (nothing bad was integrated; not asked of
+  two different laws, which alternate), at least 90 % of what the rogue sent reached the plant
+  (the last ones may come after its end) and its summary counts them (the kind's counter, or
+  late commands for those after their period), no period of the two controllers was missed,
+  the recording holds every measurement, no process or shared-memory segment is left.
 
 Exit codes: 0 every case survived, 1 some case did not (the summary says which), 2 bad
 arguments.
@@ -436,21 +439,22 @@ def bad_params(tmp: Path) -> list[dict]:
 
 
 ROGUE = HERE / 'rogue_commands.py'
-# which counter of the plant's summary shows that it met a kind of bad command (lockstep): a
-# non-finite value answering first is rejected, one answering after the controller is a
-# duplicate (the first answer of a stamp wins), one after the period is done is late; an old
-# stamp answers a period already done
-NOTICED = {
-    'nan': lambda s: (s['supervisor']['rejected_nonfinite'] + s['duplicate_commands']
-                      + s['late_commands']),
-    'inf': lambda s: (s['supervisor']['rejected_nonfinite'] + s['duplicate_commands']
-                      + s['late_commands']),
-    'length': lambda s: s['supervisor']['wrong_length'],
-    'names': lambda s: s['supervisor']['wrong_length'],
-    'stale': lambda s: s['late_commands'],
-    'future': lambda s: s['supervisor']['stale'],
-    'garbage': lambda s: s['malformed_commands'],
+# the plant's counter of each kind of bad command in lockstep (one that arrives after its
+# period is done is a late command whatever else is wrong with it; a non-finite value after
+# the controller's answer is a duplicate, before it the controller's answer is)
+COUNTERS = {
+    'nan': ('rejected_nonfinite', 'duplicate_commands', 'late_commands'),
+    'inf': ('rejected_nonfinite', 'duplicate_commands', 'late_commands'),
+    'length': ('wrong_length', 'late_commands'),
+    'names': ('wrong_length', 'late_commands'),
+    'stale': ('late_commands',),
+    'future': ('stale',),
+    'garbage': ('malformed_commands',),
 }
+
+
+def _counter(s: dict, name: str) -> int:
+    return int(s['supervisor'][name] if name in s['supervisor'] else s[name])
 
 
 def _closed_loop(out: Path, controllers: list[dict], on_progress=None) -> tuple[dict, dict]:
@@ -474,17 +478,20 @@ def _lost(s: dict, rep: dict) -> int:
     return sum(max(0, n - recorded.get(t, 0)) for t, n in s['published'].items())
 
 
-def _command_problems(s: dict, rep: dict, clean_rmse: float) -> list[str]:
-    """What a run with bad commands beside its controller must not show."""
+def _command_problems(s: dict, rep: dict, clean_rmse: float | None) -> list[str]:
+    """What a run with bad commands beside its controller must not show (``clean_rmse``: the
+    tracking RMSE it must stay near, None: only that the boom stays in its range)."""
     problems = []
     if not s['finished']:
         problems.append(f"the plant did not finish: {s['failure']}")
     if not all(math.isfinite(v) for v in s['final_state'].values()):
         problems.append(f"non-finite plant state {s['final_state']}")
     rmse = rep['metrics']['rmse']
-    # the healthy controller still tracks: bad commands were not integrated
-    if rmse is None or not math.isfinite(rmse) or rmse > 3 * clean_rmse + 1e-3:
-        problems.append(f'tracking RMSE {rmse} against {clean_rmse:.5f} without the faults')
+    if rmse is None or not math.isfinite(rmse):
+        problems.append(f'tracking RMSE {rmse}')
+    elif clean_rmse is not None and rmse > 3 * clean_rmse + 1e-3:
+        # the healthy controller still tracks: nothing bad was integrated
+        problems.append(f'tracking RMSE {rmse:.5f} against {clean_rmse:.5f} without the faults')
     return problems
 
 
@@ -495,7 +502,7 @@ def bad_commands(tmp: Path) -> list[dict]:
     ctrl = [{'family': 'smc1_sd', 'id': 'smc1_sd'}]
     s, rep = _closed_loop(tmp / 'cmd-clean', ctrl)
     clean = rep['metrics']['rmse']
-    for kind in NOTICED:
+    for kind in COUNTERS:
         out = tmp / f'cmd-{kind}'
         before = zombies()
         r: dict = {'case': 'bad commands', 'run': kind, 'problems': []}
@@ -512,44 +519,55 @@ def bad_commands(tmp: Path) -> list[dict]:
             continue
         lines = (out / 'logs' / 'rogue.log').read_text(errors='replace').strip().splitlines()
         sent = json.loads(lines[-1])['sent'] if lines and lines[-1].startswith('{') else 0
-        noticed = NOTICED[kind](s)
+        # what the plant took from the rogue (garbage has no sender: its counter)
+        got = (s['malformed_commands'] if kind == 'garbage'
+               else s['controllers'].get('rogue', {}).get('count', 0))
+        counters = {c: _counter(s, c) for c in COUNTERS[kind]}
         r['problems'] += _command_problems(s, rep, clean)
         if sent == 0:
             r['problems'].append('the rogue publisher sent nothing')
-        elif noticed == 0:
-            r['problems'].append(f'{sent} {kind} commands sent, none counted by the plant')
+        elif not 0.9 * sent <= got <= sent:
+            # the last few may reach the plant after its end
+            r['problems'].append(f'{sent} {kind} commands sent, {got} reached the plant')
+        elif not sum(counters.values()):
+            r['problems'].append(f'{sent} {kind} commands sent, none counted: {counters}')
         r['lost'] = _lost(s, rep)
         if r['lost']:
             r['problems'].append(f"{r['lost']} measurements missing from the recording")
         r['problems'] += reap(out)
         if [p for p in zombies() - before if p.endswith(('_el', '_sl'))]:
             r['problems'].append('shared-memory segments left')
-        r['message'] = (f"{kind}: {sent} sent, {noticed} counted by the plant, RMSE "
+        shown = ', '.join(f'{c} {n}' for c, n in counters.items())
+        r['message'] = (f"{kind}: {sent} sent, {got} reached the plant ({shown}), RMSE "
                         f"{1e3 * rep['metrics']['rmse']:.3f} mrad (clean {1e3 * clean:.3f})")
         rows.append(r)
         print(f"fault_injection: bad commands {kind}: "
               f"{'survived' if not r['problems'] else '; '.join(r['problems'])}",
               file=sys.stderr, flush=True)
     # two controllers answering every period at once (no claim between them): the plant
-    # takes the first answer of each stamp, counts the other as a duplicate, misses nothing
-    out = tmp / 'cmd-two'
-    r = {'case': 'bad commands', 'run': 'two controllers', 'problems': []}
-    try:
-        s, rep = _closed_loop(out, ctrl + [{'family': 'pid', 'id': 'pid'}])
-        r['problems'] += _command_problems(s, rep, clean)
-        if set(s['controllers']) != {'smc1_sd', 'pid'}:
-            r['problems'].append(f"commands seen from {sorted(s['controllers'])}")
-        if s['supervisor']['missed_periods']:
-            r['problems'].append(f"{s['supervisor']['missed_periods']} missed periods")
-        r['lost'] = _lost(s, rep)
-        answers = ', '.join(f"{c} {v['count']}" for c, v in sorted(s['controllers'].items()))
-        r['message'] = (f"two controllers: answers {answers}, {s['duplicate_commands']} "
-                        f"duplicates, of {s['periods']} periods, RMSE "
-                        f"{1e3 * rep['metrics']['rmse']:.3f} mrad")
-    except ScenarioError as exc:
-        r['problems'].append(f'the run failed: {str(exc)[:300]}')
-    r['problems'] += reap(out)
-    rows.append(r)
+    # takes the first answer of each stamp, counts the other as a duplicate, misses nothing.
+    # The same law twice (a controller started twice) tracks as one; two different laws
+    # alternate, so only the safe state is asked of them
+    for name, second, ref_rmse in (('two controllers, same law', 'smc1_sd', clean),
+                                   ('two controllers, two laws', 'pid', None)):
+        out = tmp / f'cmd-{second}'
+        r = {'case': 'bad commands', 'run': name, 'problems': []}
+        try:
+            s, rep = _closed_loop(out, ctrl + [{'family': second, 'id': f'{second}_2'}])
+            r['problems'] += _command_problems(s, rep, ref_rmse)
+            if set(s['controllers']) != {'smc1_sd', f'{second}_2'}:
+                r['problems'].append(f"commands seen from {sorted(s['controllers'])}")
+            if s['supervisor']['missed_periods']:
+                r['problems'].append(f"{s['supervisor']['missed_periods']} missed periods")
+            r['lost'] = _lost(s, rep)
+            answers = ', '.join(f"{c} {v['count']}" for c, v in sorted(s['controllers'].items()))
+            r['message'] = (f"{name}: answers {answers}, {s['duplicate_commands']} "
+                            f"duplicates, of {s['periods']} periods, RMSE "
+                            f"{1e3 * rep['metrics']['rmse']:.3f} mrad")
+        except ScenarioError as exc:
+            r['problems'].append(f'the run failed: {str(exc)[:300]}')
+        r['problems'] += reap(out)
+        rows.append(r)
     return rows
 
 
