@@ -36,17 +36,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import yaml
+from realtime_benchmark import recorded_counts   # this folder's: the recording's counts
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-
-
-def recorded_counts(bag: Path) -> dict[str, int]:
-    """Messages per topic in a rosbag2 folder's metadata.yaml."""
-    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    return {t['topic_metadata']['name']: int(t['message_count'])
-            for t in meta['topics_with_message_count']}
 
 
 def run_count(machine: str, count: int, rate: float, duration: float, work: Path) -> dict:
