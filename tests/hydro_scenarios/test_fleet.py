@@ -98,3 +98,34 @@ def test_an_interface_moves_to_a_namespace_with_its_clock_left_to_remapping():
                                         for t in mi.pressure_topics)
     assert two.clock == '/clock'               # -r /clock:=/crane2/clock gives it its own
     assert [t for t in two.all_topics() if not t.startswith('/crane2/')] == ['/clock']
+
+
+def test_a_machine_in_its_own_namespace_records_in_its_own_simulation_time(tmp_path):
+    """One crane at /crane2 with its clock at /crane2/clock, recorded by a recorder of its own
+    in that namespace with use_sim_time (as `ros2 bag record --use-sim-time` would be started
+    there): the recorder's time line is the remapped clock, so every measurement is logged at
+    its own simulation stamp."""
+    from hydro_scenarios.orchestration import LOCAL, NodeSet
+    from hydro_scenarios.runs import start_loop
+    out = tmp_path / 'ns'
+    remaps = {'/clock': '/crane2/clock'}
+    mi = machine_interface(M).in_namespace('/crane2')
+    nodes = NodeSet(out)
+    try:
+        nodes.start('recorder', 'hydro_recording.recorder_node',
+                    {'output': str(out / 'bag'), 'machine': M, 'use_sim_time': True},
+                    namespace='/crane2', remaps=remaps)
+        start_loop(nodes, _args(duration=0.5), mi, [{'family': 'pid', 'id': 'pid'}],
+                   summary_path=out / 'plant_summary.json', seed=0, n_ctrl=1, n_rec=1,
+                   recorder_clock_subs=2, remote=LOCAL, prefix={}, remaps=remaps)
+        nodes.wait(timeout=180)
+    finally:
+        nodes.stop()          # SIGINT to what still runs: the recorder drains, closes the bag
+    s = json.loads((out / 'plant_summary.json').read_text())
+    assert s['finished'] and s['periods'] == 500 and s['supervisor']['missed_periods'] == 0
+    rec = open_recording(out / 'bag')
+    assert rec.topics['/crane2/clock'].count == 500 and '/clock' not in rec.topics
+    logged = [(log, stamp) for log, stamp, _ in rec.messages('/crane2/joint_states')]
+    assert len(logged) == 500
+    assert all(log == stamp for log, stamp in logged)    # simulation time, 0 .. 0.499 s
+    assert logged[0][1] == 0 and logged[-1][1] == 499_000_000
