@@ -45,7 +45,7 @@ ROOT = HERE.parent
 def run_count(machine: str, count: int, rate: float, duration: float, work: Path) -> dict:
     """One run of ``count`` machines; the figures of the module's list."""
     from hydro_recording.bag import open_recording
-    from hydro_scenarios.runs import fleet_namespaces
+    from hydro_scenarios.runs import fleet_folder, fleet_namespaces
     out = work / f'{machine}-x{count}'
     cmd = [sys.executable, str(ROOT / 'scenarios' / 'machine_tracking.py'), '--machine',
            machine, '--count', str(count), '--rate', str(rate), '--duration', str(duration),
@@ -61,7 +61,7 @@ def run_count(machine: str, count: int, rate: float, duration: float, work: Path
     rec = open_recording(out / 'bag')
     logs = {}
     for ns in fleet_namespaces(machine, count):
-        s = json.loads((out / ns.strip('/') / 'plant_summary.json').read_text())
+        s = json.loads((out / fleet_folder(ns) / 'plant_summary.json').read_text())
         missed += s['supervisor']['missed_periods']
         for topic, n in s['published'].items():
             published += n

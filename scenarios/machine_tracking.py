@@ -23,8 +23,8 @@ import sys
 
 from hydro_msgs_py import plugins
 from hydro_scenarios.orchestration import ScenarioError
-from hydro_scenarios.runs import (add_common_args, fleet_namespaces, prepare_out, run_fleet,
-                                  run_machine)
+from hydro_scenarios.runs import (add_common_args, fleet_folder, fleet_namespaces, prepare_out,
+                                  run_fleet, run_machine)
 
 EXPERIMENTS = ('excitation',)   # open-loop identification input (periodic valve commands)
 
@@ -92,7 +92,7 @@ def main(argv=None) -> int:
             if args.no_report:
                 continue
             from hydro_scenarios.run_report import fmt, write_run_report
-            run_dir = out / ns.strip('/') if ns else out
+            run_dir = out / fleet_folder(ns) if ns else out
             rep = write_run_report(run_dir, {
                 'title': f'{args.machine}{" " + ns if ns else ""}, {args.controller}',
                 'controller': args.controller, 'mode': args.mode, 'duration_s': args.duration,

@@ -693,7 +693,6 @@ def load_signals(recording_path: 'str | Path | Recording',
     first_problem: dict[str, str] = {}
     types = {t: rec.topics[t].type for t in by_topic}
     decode = rec.decode
-    undecodable: dict[str, int] = {t: 0 for t in by_topic}
 
     for raw in rec.raw_messages(list(by_topic)):
         topic = raw.topic
@@ -704,7 +703,6 @@ def load_signals(recording_path: 'str | Path | Recording',
         except RecordingError:
             # bytes that are no message of the type (a rogue publisher's, recorded as they
             # came): no field can be read from it
-            undecodable[topic] += 1
             for spec in tspecs:
                 missing[spec.name] += 1
             continue

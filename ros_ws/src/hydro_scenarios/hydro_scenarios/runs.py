@@ -256,6 +256,12 @@ def start_controller(nodes: NodeSet, args, mi, c: dict, warmup: int, remote: Hos
 FLEET_GATE = '/hydro/start'
 
 
+def fleet_folder(namespace: str) -> str:
+    """The run-folder subfolder (and node-name suffix) of the machine in ``namespace`` of a
+    :func:`run_fleet`: ``/crane2`` -> ``crane2``."""
+    return namespace.strip('/').replace('/', '_')
+
+
 def fleet_namespaces(machine: str, count: int) -> list[str]:
     """The namespaces of ``count`` machines of one kind in one domain: the machine's own
     namespace numbered, ``/crane1``, ``/crane2``, ..."""
@@ -307,7 +313,7 @@ def _run_node_set(args, out: Path, controllers: list[dict], machine: str, count:
         loops.append((base, '', out / 'plant_summary.json', args.seed, {}))
     else:
         for i, ns in enumerate(fleet_namespaces(machine, count)):
-            tag = ns.strip('/').replace('/', '_')
+            tag = fleet_folder(ns)
             (out / tag).mkdir(parents=True, exist_ok=True)
             loops.append((base.in_namespace(ns), tag, out / tag / 'plant_summary.json',
                           args.seed + i, {'/clock': f'{ns}/clock'}))
